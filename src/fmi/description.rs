@@ -80,3 +80,26 @@ pub fn variable(ty: VarType, vr: u32) -> Option<&'static Variable> {
 pub fn by_name(name: &str) -> Option<&'static Variable> {
     VARIABLES.iter().find(|v| v.name == name)
 }
+
+/// The binding of every Real value reference (index `vr − REAL_BASE`), computed at compile
+/// time from [`VARIABLES`] and [`KNOWN`]: the per-step calls resolve a value reference with
+/// one bounds-checked load instead of position → variable → binding.
+static REAL_BINDINGS: [Option<Binding>; REAL_POSITIONS.len()] = {
+    let mut table = [None; REAL_POSITIONS.len()];
+    let mut i = 0;
+    while i < table.len() {
+        let p = REAL_POSITIONS[i];
+        if p != u8::MAX {
+            table[i] = Some(KNOWN[VARIABLES[p as usize].known].binding);
+        }
+        i += 1;
+    }
+    table
+};
+
+/// The binding of the Real variable with value reference `vr`, if there is one.
+#[inline]
+pub fn real_binding(vr: u32) -> Option<Binding> {
+    let i = vr.checked_sub(REAL_BASE)? as usize;
+    REAL_BINDINGS.get(i).copied().flatten()
+}

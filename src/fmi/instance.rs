@@ -648,6 +648,9 @@ impl Instance {
     /// `fmi2GetReal`. One pass, no allocation: the outputs are computed at the first output
     /// asked for. On error the values already written are unspecified (FMI 2.0 §2.1.7).
     pub fn get_real(&mut self, vr: &[u32], value: &mut [f64]) -> CallResult {
+        if self.get_real_of_run(vr, value) {
+            return Ok(());
+        }
         let mut outputs: Option<Outputs> = None;
         let inputs = self.current_inputs();
         for (slot, &r) in value.iter_mut().zip(vr) {
@@ -674,6 +677,32 @@ impl Instance {
             *slot = x;
         }
         Ok(())
+    }
+
+    /// The per-step case of `fmi2GetReal`: a run exists and every value reference is an
+    /// input or an output with a finite value. Fills `value` and returns true; returns false
+    /// (anything written is then overwritten) for everything else, which the general path
+    /// answers, with its messages.
+    #[inline]
+    fn get_real_of_run(&self, vr: &[u32], value: &mut [f64]) -> bool {
+        let Some(sim) = &self.data.sim else {
+            return false;
+        };
+        let mut outputs: Option<Outputs> = None;
+        for (slot, &r) in value.iter_mut().zip(vr) {
+            *slot = match description::real_binding(r) {
+                Some(Binding::Output(o)) => {
+                    let x = get_output(outputs.get_or_insert_with(|| sim.outputs()), o);
+                    if !x.is_finite() {
+                        return false;
+                    }
+                    x
+                }
+                Some(Binding::Input(i)) => get_input(&sim.inputs(), i),
+                _ => return false,
+            };
+        }
+        true
     }
 
     /// `fmi2GetInteger`.
@@ -734,6 +763,9 @@ impl Instance {
 
     /// `fmi2SetReal`: all values are checked first; on any error nothing is set.
     pub fn set_real(&mut self, vr: &[u32], value: &[f64]) -> CallResult {
+        if self.set_real_inputs_of_run(vr, value) {
+            return Ok(());
+        }
         // Pass 1: check everything. The per-step call sets inputs only, so the configuration
         // is copied only when a parameter is among the values.
         let mut any_parameter = false;
@@ -807,6 +839,37 @@ impl Instance {
             }
         }
         Ok(())
+    }
+
+    /// The per-step case of `fmi2SetReal`: in stepComplete, every value reference an input
+    /// and every value acceptable to [`Simulation::set_inputs`] (finite, or a NaN
+    /// F_measured, within ±INPUT_LIMIT). Sets them all and returns true; returns false with
+    /// nothing changed otherwise, and the general path answers (and explains) the call.
+    #[inline]
+    fn set_real_inputs_of_run(&mut self, vr: &[u32], value: &[f64]) -> bool {
+        if self.data.state != State::StepComplete {
+            return false;
+        }
+        let Some(sim) = &mut self.data.sim else {
+            return false;
+        };
+        let mut inputs = sim.inputs();
+        for (&r, &x) in vr.iter().zip(value) {
+            let Some(Binding::Input(i)) = description::real_binding(r) else {
+                return false;
+            };
+            set_input(&mut inputs, i, x);
+        }
+        // The core checks the values (with the same rules as the general path) before it
+        // changes anything.
+        if sim.set_inputs(inputs).is_err() {
+            return false;
+        }
+        if sim.has_warnings() {
+            let w = sim.take_warnings();
+            self.report(w);
+        }
+        true
     }
 
     /// `fmi2SetInteger`.
