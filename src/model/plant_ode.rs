@@ -78,6 +78,9 @@ impl PlantSegment<'_> {
 }
 
 impl StiffSystem<3> for PlantSegment<'_> {
+    /// u̇ = −η·(u − v) depends on u only.
+    const UPPER_BLOCK_2: bool = true;
+
     #[inline]
     fn linearize(&self, tau: f64, s: &[f64; 3]) -> Linearization<3> {
         self.linearize3(tau, s[0], s[1], s[2])
@@ -110,6 +113,9 @@ impl OdeSystem<4> for PlantObserverSegment<'_> {
 }
 
 impl StiffSystem<4> for PlantObserverSegment<'_> {
+    /// u̇ depends on u only, dẑ/dt on ẑ only.
+    const UPPER_BLOCK_2: bool = true;
+
     /// Adds Eq. (12), dẑ/dt = ẋ − κ(v)·|ẋ|·ẑ: ∂/∂ẑ = −κ·|ẋ|,
     /// ∂/∂τ = ẍ − ẑ·(κ'(v)·v̇·|ẋ| + κ·sgn(ẋ)·ẍ).
     fn linearize(&self, tau: f64, s: &[f64; 4]) -> Linearization<4> {

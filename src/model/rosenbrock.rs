@@ -32,8 +32,22 @@ pub struct Linearization<const N: usize> {
 
 /// An ODE system that can also give its Jacobian and explicit time derivative.
 pub trait StiffSystem<const N: usize>: OdeSystem<N> {
+    /// Whether rows 2.. of ∂f/∂y are zero off the diagonal (components 2.. do not depend on
+    /// the others). The matrix of each step is then block upper triangular with a 2×2 leading
+    /// block and is solved in closed form instead of by a pivoted LU. True for the plant:
+    /// u (Eq. 3) and ẑ (Eq. 12) do not depend on y and z.
+    const UPPER_BLOCK_2: bool = false;
+
     /// f, ∂f/∂y and ∂f/∂τ at (τ, y), computed together because they share most of the work.
     fn linearize(&self, tau: f64, y: &[f64; N]) -> Linearization<N>;
+}
+
+/// A factorization of the step matrix G = I/(γ·h) − J, solved once per stage.
+trait Factors<const N: usize>: Sized {
+    /// Factors `g`; `None` when it is singular to working precision.
+    fn new(g: [[f64; N]; N]) -> Option<Self>;
+    /// Solves G·x = b.
+    fn solve(&self, b: [f64; N]) -> [f64; N];
 }
 
 /// The coefficients of Shampine (1982).
@@ -78,8 +92,7 @@ struct Lu<const N: usize> {
 
 // Index loops read like the textbook elimination and unroll for the small const N.
 #[allow(clippy::needless_range_loop)]
-impl<const N: usize> Lu<N> {
-    /// Factors `a`; `None` when it is singular to working precision.
+impl<const N: usize> Factors<N> for Lu<N> {
     #[inline]
     fn new(mut a: [[f64; N]; N]) -> Option<Self> {
         let mut pivot = [0; N];
@@ -132,6 +145,60 @@ impl<const N: usize> Lu<N> {
     }
 }
 
+/// G = [[A, B], [0, D]] with A 2×2 and D diagonal ([`StiffSystem::UPPER_BLOCK_2`]):
+/// x₂.. = b₂.. / D, then A·x₀₁ = b₀₁ − B·x₂.. with the explicit inverse of A.
+struct BlockUpper2<const N: usize> {
+    /// A⁻¹.
+    a_inverse: [[f64; 2]; 2],
+    /// Rows 0 and 1 of G (their columns 2.. are B).
+    head: [[f64; N]; 2],
+    /// 1/D.
+    d_inverse: [f64; N],
+}
+
+impl<const N: usize> Factors<N> for BlockUpper2<N> {
+    #[inline]
+    fn new(g: [[f64; N]; N]) -> Option<Self> {
+        debug_assert!(
+            (2..N).all(|i| (0..N).all(|j| i == j || g[i][j] == 0.0)),
+            "UPPER_BLOCK_2 promised zeros off the diagonal of rows 2.. of the Jacobian"
+        );
+        let det = g[0][0] * g[1][1] - g[0][1] * g[1][0];
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let r = 1.0 / det;
+        let mut d_inverse = [0.0; N];
+        for i in 2..N {
+            let d = g[i][i];
+            if d == 0.0 || !d.is_finite() {
+                return None;
+            }
+            d_inverse[i] = 1.0 / d;
+        }
+        Some(BlockUpper2 {
+            a_inverse: [[g[1][1] * r, -g[0][1] * r], [-g[1][0] * r, g[0][0] * r]],
+            head: [g[0], g[1]],
+            d_inverse,
+        })
+    }
+
+    #[inline]
+    fn solve(&self, b: [f64; N]) -> [f64; N] {
+        let mut x = [0.0; N];
+        let (mut r0, mut r1) = (b[0], b[1]);
+        for i in 2..N {
+            x[i] = b[i] * self.d_inverse[i];
+            r0 -= self.head[0][i] * x[i];
+            r1 -= self.head[1][i] * x[i];
+        }
+        let m = &self.a_inverse;
+        x[0] = m[0][0] * r0 + m[0][1] * r1;
+        x[1] = m[1][0] * r0 + m[1][1] * r1;
+        x
+    }
+}
+
 /// `base + Σ c_j·v_j`.
 #[inline(always)]
 fn axpy<const N: usize, const M: usize>(
@@ -170,6 +237,23 @@ impl Rosenbrock4 {
     /// the nominal size of component i: its error is measured against
     /// `rtol·(scale[i] + max(|y_old|, |y_new|))`.
     pub fn integrate<S: StiffSystem<N>, const N: usize>(
+        &mut self,
+        system: &S,
+        duration: f64,
+        y: &mut [f64; N],
+        scale: &[f64; N],
+        stats: &mut IntegratorStats,
+    ) -> Result<(), IntegrationError> {
+        // resolved at compile time: one monomorphized loop per system
+        if S::UPPER_BLOCK_2 && N >= 2 {
+            self.integrate_with::<BlockUpper2<N>, S, N>(system, duration, y, scale, stats)
+        } else {
+            self.integrate_with::<Lu<N>, S, N>(system, duration, y, scale, stats)
+        }
+    }
+
+    #[inline]
+    fn integrate_with<F: Factors<N>, S: StiffSystem<N>, const N: usize>(
         &mut self,
         system: &S,
         duration: f64,
@@ -217,7 +301,7 @@ impl Rosenbrock4 {
                 }
                 row[i] += diagonal;
             }
-            let Some(lu) = Lu::new(g) else {
+            let Some(lu) = F::new(g) else {
                 stats.rejected_steps += 1;
                 last_rejected = true;
                 h = hs * FAC_MIN;
@@ -310,6 +394,40 @@ mod tests {
             assert!((got[i] - x[i]).abs() < 1e-14, "{got:?}");
         }
         assert!(Lu::new([[1.0, 2.0], [2.0, 4.0]]).is_none());
+    }
+
+    /// The closed-form block solve agrees with the pivoted LU on a block upper triangular
+    /// matrix shaped like the plant's step matrix (stiff 2×2 block, coupled to u and ẑ).
+    #[test]
+    fn block_solve_agrees_with_lu() {
+        let g = [
+            [2.0e4 + 3.1e3, -7.5e-2, 4.2e2, 0.0],
+            [-6.3e9, 2.0e4 + 2.7e4, -1.1e7, 0.0],
+            [0.0, 0.0, 2.0e4 + 190.0, 0.0],
+            [0.0, 0.0, 0.0, 2.0e4 + 5.0e3],
+        ];
+        let b = [1.5e-3, -2.0e2, 0.7, -3.0e-4];
+        let lu = Lu::new(g).unwrap().solve(b);
+        let block = BlockUpper2::new(g).unwrap().solve(b);
+        for i in 0..4 {
+            assert!(
+                (lu[i] - block[i]).abs() <= 1e-13 * lu[i].abs().max(1e-300),
+                "{i}: LU {} vs block {}",
+                lu[i],
+                block[i]
+            );
+        }
+        // and it solves the system
+        for i in 0..4 {
+            let r: f64 = (0..4).map(|j| g[i][j] * block[j]).sum();
+            assert!(
+                (r - b[i]).abs() <= 1e-12 * b[i].abs(),
+                "row {i}: {r} vs {}",
+                b[i]
+            );
+        }
+        assert!(BlockUpper2::new([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 1.0]]).is_none());
+        assert!(BlockUpper2::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]).is_none());
     }
 
     /// y' = −λ·(y − sin τ) + cos τ, y(0) = 1: y = sin τ + e^(−λτ). Non-autonomous, so it also

@@ -219,6 +219,7 @@ pub struct Warnings {
 
 impl Warnings {
     /// Whether there is anything to report.
+    #[inline]
     pub fn any(&self) -> bool {
         self.negative_voltage || self.skipped_samples > 0
     }
@@ -495,6 +496,12 @@ impl Simulation {
             return bad("the covariance is not symmetric with a positive diagonal");
         }
         Ok(())
+    }
+
+    /// Whether [`Simulation::take_warnings`] has anything to report.
+    #[inline]
+    pub fn has_warnings(&self) -> bool {
+        self.warnings.any()
     }
 
     /// Warnings since the last call (each reported once).
