@@ -273,9 +273,19 @@ impl Identifier {
         let gain = pu / denominator;
         // Eq. (14a)
         let theta = self.theta + gain * error;
-        // Eq. (14c): P = (P − L·(P·Û)ᵀ)/λ, symmetrized against rounding drift.
-        let mut p = (self.covariance - gain * pu.transpose()) / lambda;
-        p = (p + p.transpose()) * 0.5;
+        // Eq. (14c): P = (P − L·(P·Û)ᵀ)/λ. P is symmetric, so only the upper triangle is
+        // computed and mirrored: half the work, and P stays exactly symmetric (no drift).
+        let inverse_lambda = 1.0 / lambda;
+        let mut columns: [[f64; 4]; 4] = self.covariance.into();
+        let (g, q) = (gain.as_slice(), pu.as_slice());
+        for j in 0..4 {
+            for i in 0..=j {
+                let value = (columns[j][i] - g[i] * q[j]) * inverse_lambda;
+                columns[j][i] = value;
+                columns[i][j] = value;
+            }
+        }
+        let mut p = Matrix4::from(columns);
         // Trace cap on the normalized covariance P0^(-1/2)·P·P0^(-1/2) (model.md §3 table):
         // without excitation P grows as λ^(-k); scaling keeps it finite and well-conditioned.
         let normalized_trace: f64 = (0..4).map(|i| p[(i, i)] / p0[i]).sum();
@@ -302,9 +312,12 @@ impl Identifier {
         h: f64,
     ) {
         let c = self.observer_rate(settings, v) * xdot.abs() * h;
-        let decay = (-c).exp();
-        // (1 − e^(−c))/c, → 1 as c → 0 (expm1 keeps the small-c digits).
-        let phi = if c > 1e-12 { -(-c).exp_m1() / c } else { 1.0 };
+        // One expm1 gives both factors: e^(−c) = 1 + expm1(−c) (absolute error ≤ 1.1e-16,
+        // and ẑ·e^(−c) only matters where e^(−c) is not small), and (1 − e^(−c))/c, → 1 as
+        // c → 0, keeps its small-c digits.
+        let e_m1 = (-c).exp_m1();
+        let decay = 1.0 + e_m1;
+        let phi = if c > 1e-12 { -e_m1 / c } else { 1.0 };
         let z = self.z_hat * decay + xdot * h * phi;
         if z.is_finite() {
             self.z_hat = z;
