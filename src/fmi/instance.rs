@@ -9,8 +9,8 @@ use super::description::{
 use super::logging::Logger;
 use crate::model::simulation::INPUT_LIMIT;
 use crate::model::{
-    Config, ForceSource, InputDerivatives, Inputs, Outputs, ParameterError, Simulation,
-    SimulationError, Warnings,
+    Config, ForceSource, InputDerivatives, Inputs, ParameterError, Simulation, SimulationError,
+    Warnings,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -378,20 +378,24 @@ fn get_input(inputs: &Inputs, i: InputVar) -> f64 {
     }
 }
 
-fn get_output(o: &Outputs, v: OutputVar) -> f64 {
+/// The value of output `v` of a run: only what is asked for is computed (F by Eq. 1c, the
+/// rest are stored values).
+#[inline]
+fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
+    let id = sim.identifier();
     match v {
-        OutputVar::F => o.f,
-        OutputVar::FHat => o.f_hat,
-        OutputVar::FError => o.f_error,
-        OutputVar::Theta(i) => o.theta[i],
-        OutputVar::Sigma0 => o.sigma0,
-        OutputVar::Sigma1 => o.sigma1,
-        OutputVar::A0 => o.a0,
-        OutputVar::A1 => o.a1,
-        OutputVar::ZHat => o.z_hat,
-        OutputVar::Z => o.z,
-        OutputVar::Y => o.y,
-        OutputVar::U => o.u,
+        OutputVar::F => sim.force(),
+        OutputVar::FHat => id.f_hat,
+        OutputVar::FError => id.f_error,
+        OutputVar::Theta(i) => id.theta[i],
+        OutputVar::Sigma0 => id.recovered.sigma0,
+        OutputVar::Sigma1 => id.recovered.sigma1,
+        OutputVar::A0 => id.recovered.a0,
+        OutputVar::A1 => id.recovered.a1,
+        OutputVar::ZHat => id.z_hat,
+        OutputVar::Z => sim.plant_state().z,
+        OutputVar::Y => sim.plant_state().y,
+        OutputVar::U => sim.plant_state().u,
     }
 }
 
@@ -493,7 +497,16 @@ impl Instance {
         self.logger.warning(message);
     }
 
+    #[inline]
     fn report(&mut self, w: Warnings) {
+        if w.any() {
+            self.report_now(w);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn report_now(&mut self, w: Warnings) {
         if w.negative_voltage {
             self.warn("a negative voltage v was set: it is treated as 0 V (reported once per run)");
         }
@@ -616,17 +629,15 @@ impl Instance {
 
     // ---- getters ----------------------------------------------------------------------------
 
-    fn outputs(&self) -> CallResult<Outputs> {
-        match &self.data.sim {
-            Some(sim) => Ok(sim.outputs()),
-            None => Simulation::new(
-                self.data.effective_config(),
-                self.data.start_time,
-                self.data.inputs,
-            )
-            .map(|sim| sim.outputs())
-            .map_err(|e| Failure::rejected(format!("outputs cannot be computed: {e}"))),
-        }
+    /// Before initialization there is no run: the outputs are those of a run created from
+    /// the current parameters and inputs.
+    fn provisional_run(&self) -> CallResult<Simulation> {
+        Simulation::new(
+            self.data.effective_config(),
+            self.data.start_time,
+            self.data.inputs,
+        )
+        .map_err(|e| Failure::rejected(format!("outputs cannot be computed: {e}")))
     }
 
     fn current_inputs(&self) -> Inputs {
@@ -645,25 +656,36 @@ impl Instance {
         })
     }
 
-    /// `fmi2GetReal`. One pass, no allocation: the outputs are computed at the first output
-    /// asked for. On error the values already written are unspecified (FMI 2.0 §2.1.7).
+    /// `fmi2GetReal`. One pass, no allocation: each output is computed when asked for. On error the values already written are unspecified (FMI 2.0 §2.1.7).
     pub fn get_real(&mut self, vr: &[u32], value: &mut [f64]) -> CallResult {
         if self.get_real_of_run(vr, value) {
-            return Ok(());
+            Ok(())
+        } else {
+            self.get_real_general(vr, value)
         }
-        let mut outputs: Option<Outputs> = None;
+    }
+
+    /// `fmi2GetReal` for any value reference in any state, with the messages; kept out of
+    /// line so the per-step path stays small.
+    #[cold]
+    #[inline(never)]
+    fn get_real_general(&mut self, vr: &[u32], value: &mut [f64]) -> CallResult {
+        let mut provisional: Option<Simulation> = None;
         let inputs = self.current_inputs();
         for (slot, &r) in value.iter_mut().zip(vr) {
             let v = Self::lookup(VarType::Real, r)?;
             let binding = v.binding();
             let x = match binding {
                 Binding::Input(i) => get_input(&inputs, i),
-                Binding::Output(o) => {
-                    if outputs.is_none() {
-                        outputs = Some(self.outputs()?);
+                Binding::Output(o) => match &self.data.sim {
+                    Some(sim) => output_of(sim, o),
+                    None => {
+                        if provisional.is_none() {
+                            provisional = Some(self.provisional_run()?);
+                        }
+                        output_of(provisional.as_ref().expect("created above"), o)
                     }
-                    get_output(outputs.as_ref().expect("computed above"), o)
-                }
+                },
                 _ => get_real_parameter(&self.data.config, v).expect("a Real parameter"),
             };
             // An input is echoed as set (a NaN F_measured is a dropout the master chose);
@@ -688,11 +710,10 @@ impl Instance {
         let Some(sim) = &self.data.sim else {
             return false;
         };
-        let mut outputs: Option<Outputs> = None;
         for (slot, &r) in value.iter_mut().zip(vr) {
             *slot = match description::real_binding(r) {
                 Some(Binding::Output(o)) => {
-                    let x = get_output(outputs.get_or_insert_with(|| sim.outputs()), o);
+                    let x = output_of(sim, o);
                     if !x.is_finite() {
                         return false;
                     }
@@ -764,8 +785,17 @@ impl Instance {
     /// `fmi2SetReal`: all values are checked first; on any error nothing is set.
     pub fn set_real(&mut self, vr: &[u32], value: &[f64]) -> CallResult {
         if self.set_real_inputs_of_run(vr, value) {
-            return Ok(());
+            Ok(())
+        } else {
+            self.set_real_general(vr, value)
         }
+    }
+
+    /// `fmi2SetReal` for any value reference in any state, with the messages; kept out of
+    /// line so the per-step path stays small.
+    #[cold]
+    #[inline(never)]
+    fn set_real_general(&mut self, vr: &[u32], value: &[f64]) -> CallResult {
         // Pass 1: check everything. The per-step call sets inputs only, so the configuration
         // is copied only when a parameter is among the values.
         let mut any_parameter = false;

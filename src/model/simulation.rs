@@ -394,13 +394,12 @@ impl Simulation {
         self.stats
     }
 
-    /// Sets the inputs for the current communication point. x, ẋ and v must be finite; a
-    /// non-finite `F_measured` is a dropout: those samples are skipped (and reported). Every
-    /// input must lie within ±[`INPUT_LIMIT`].
-    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimulationError> {
+    /// What is wrong with inputs that [`Simulation::set_inputs`] refuses.
+    #[cold]
+    fn input_error(inputs: Inputs) -> SimulationError {
         for (name, value) in [("x", inputs.x), ("xdot", inputs.xdot), ("v", inputs.v)] {
             if !value.is_finite() {
-                return Err(SimulationError::NonFiniteInput { name, value });
+                return SimulationError::NonFiniteInput { name, value };
             }
         }
         for (name, value) in [
@@ -410,8 +409,23 @@ impl Simulation {
             ("F_measured", inputs.f_measured),
         ] {
             if value.abs() > INPUT_LIMIT {
-                return Err(SimulationError::InputOutOfRange { name, value });
+                return SimulationError::InputOutOfRange { name, value };
             }
+        }
+        unreachable!("input_error is called for unacceptable inputs only")
+    }
+
+    /// Sets the inputs for the current communication point. x, ẋ and v must be finite; a
+    /// non-finite `F_measured` is a dropout: those samples are skipped (and reported). Every
+    /// input must lie within ±[`INPUT_LIMIT`].
+    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimulationError> {
+        // `|value| <= limit` is false for NaN and ±∞; only F_measured may be NaN.
+        let acceptable = inputs.x.abs() <= INPUT_LIMIT
+            && inputs.xdot.abs() <= INPUT_LIMIT
+            && inputs.v.abs() <= INPUT_LIMIT
+            && (inputs.f_measured.abs() <= INPUT_LIMIT || inputs.f_measured.is_nan());
+        if !acceptable {
+            return Err(Self::input_error(inputs));
         }
         if inputs.v < 0.0 && !self.negative_voltage_reported {
             self.negative_voltage_reported = true;
@@ -509,16 +523,21 @@ impl Simulation {
         std::mem::take(&mut self.warnings)
     }
 
+    /// The plant force F at the current time (Eq. 1c).
+    #[inline]
+    pub fn force(&self) -> f64 {
+        self.config
+            .plant
+            .force(&self.plant, self.inputs.x, self.inputs.xdot)
+    }
+
     /// All outputs now. `F` uses the current inputs (it depends on x and ẋ through ẏ,
     /// model.md §4); the identifier outputs are those of the latest sample.
     pub fn outputs(&self) -> Outputs {
         let id = &self.identifier;
         let r = &id.recovered;
         Outputs {
-            f: self
-                .config
-                .plant
-                .force(&self.plant, self.inputs.x, self.inputs.xdot),
+            f: self.force(),
             f_hat: id.f_hat,
             f_error: id.f_error,
             theta: [id.theta[0], id.theta[1], id.theta[2], id.theta[3]],
