@@ -23,8 +23,10 @@ import html
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
+import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -230,6 +232,22 @@ def add_file(zf: zipfile.ZipFile, arcname: str, data: bytes, executable: bool = 
     zf.writestr(info, data)
 
 
+def binary_bytes(path: Path, strip: bool) -> bytes:
+    """The binary as packaged: with `strip`, an ELF binary loses its debug sections (the
+    line tables the release profile keeps for profiling: about 5 MB of 5.3); its symbols,
+    the fmi2* exports among them, stay."""
+    data = path.read_bytes()
+    tool = shutil.which("strip")
+    if not (strip and data[:4] == b"\x7fELF" and tool):
+        return data
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / path.name
+        result = subprocess.run([tool, "--strip-debug", "-o", str(out), str(path)], capture_output=True, text=True)
+        if result.returncode != 0:
+            fail(f"strip failed on {path}: {result.stderr.strip()}")
+        return out.read_bytes()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--target", help="Rust target triple to build for (default: the host)")
@@ -242,6 +260,11 @@ def main() -> None:
     )
     parser.add_argument("--output", type=Path, help="FMU path (default: <target dir>/fmu/MRDamper.fmu)")
     parser.add_argument("--no-build", action="store_true", help="package the existing build, do not run cargo")
+    parser.add_argument(
+        "--keep-debug",
+        action="store_true",
+        help="package the binary as built, with its line tables (default: debug sections stripped)",
+    )
     args = parser.parse_args()
 
     root = ET.parse(MODEL_DESCRIPTION).getroot()
@@ -277,7 +300,7 @@ def main() -> None:
             add_file(
                 zf,
                 f"binaries/{name}/{model_identifier}{PLATFORMS[name]}",
-                binaries[name].read_bytes(),
+                binary_bytes(binaries[name], strip=not args.keep_debug),
                 executable=True,
             )
         add_file(zf, "documentation/index.html", documentation(root, sorted(binaries)).encode("utf-8"))
