@@ -657,8 +657,12 @@ impl Simulation {
             },
             slope: self.derivatives.v,
         };
-        // Nominal sizes in the error norm: lengths by the Bouc-Wen bound, u by 1 V.
+        // Nominal sizes in the error norm: lengths by the Bouc-Wen bound. u gets an infinite
+        // scale, i.e. no say in the step size: it is replaced by its exact solution at the
+        // segment's end (below), so its own local error never accumulates, and its effect on
+        // y and z within the segment shows in their error estimates.
         let z_scale = p.z_bound();
+        let u_scale = f64::INFINITY;
         let plant = PlantSegment {
             plant: p,
             x0: start.x,
@@ -676,7 +680,7 @@ impl Simulation {
                     &plant,
                     duration,
                     &mut state,
-                    &[z_scale, z_scale, 1.0],
+                    &[z_scale, z_scale, u_scale],
                     stats,
                 )
                 .map_err(SimulationError::Integration)?;
@@ -701,7 +705,7 @@ impl Simulation {
                 self.plant.u,
                 self.identifier.z_hat,
             ];
-            let scale = [z_scale, z_scale, 1.0, z_scale];
+            let scale = [z_scale, z_scale, u_scale, z_scale];
             self.integrator
                 .integrate(method, &system, duration, &mut state, &scale, stats)
                 .map_err(SimulationError::Integration)?;
