@@ -872,8 +872,8 @@ impl Instance {
     }
 
     /// The per-step case of `fmi2SetReal`: in stepComplete, every value reference an input
-    /// and every value acceptable to [`Simulation::set_inputs`] (finite, or a NaN
-    /// F_measured, within ±INPUT_LIMIT). Sets them all and returns true; returns false with
+    /// and every value acceptable (finite, or a NaN F_measured, within ±INPUT_LIMIT, as
+    /// [`Simulation::set_inputs`] requires). Sets them all and returns true; returns false with
     /// nothing changed otherwise, and the general path answers (and explains) the call.
     #[inline]
     fn set_real_inputs_of_run(&mut self, vr: &[u32], value: &[f64]) -> bool {
@@ -888,10 +888,13 @@ impl Instance {
             let Some(Binding::Input(i)) = description::real_binding(r) else {
                 return false;
             };
+            // Every value on its own: a value reference may come twice, and a later value
+            // must not hide a bad earlier one (the general path rejects the call then).
+            if !(x.abs() <= INPUT_LIMIT || (i == InputVar::FMeasured && x.is_nan())) {
+                return false;
+            }
             set_input(&mut inputs, i, x);
         }
-        // The core checks the values (with the same rules as the general path) before it
-        // changes anything.
         if sim.set_inputs(inputs).is_err() {
             return false;
         }
@@ -1212,6 +1215,10 @@ mod tests {
         let before = inst.data.clone();
         for (names, values) in [
             (vec!["x", "xdot"], vec![0.5, f64::NAN]),
+            // a repeated reference: the good later value must not hide the bad first one
+            (vec!["xdot", "v", "xdot"], vec![f64::NAN, 1.0, 0.1]),
+            (vec!["v", "v"], vec![2e12, 1.0]),
+            (vec!["F_measured", "F_measured"], vec![f64::INFINITY, 1.0]),
             (vec!["v"], vec![f64::INFINITY]),
             (vec!["lambda"], vec![1.5]),
             (vec!["lambda"], vec![0.0]),
