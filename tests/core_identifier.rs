@@ -3,7 +3,8 @@
 
 use mrdamper::model::scenario::{self, paper_exp1, Row};
 use mrdamper::model::{
-    Config, ForceSource, Inputs, Preset, Simulation, SimulationError, DEFAULT_TOLERANCE,
+    Config, ForceSource, InputDerivatives, Inputs, Preset, Simulation, SimulationError,
+    DEFAULT_TOLERANCE,
 };
 
 fn config(preset: Preset) -> Config {
@@ -361,6 +362,43 @@ fn non_finite_inputs_and_steps_are_refused() {
     assert_eq!(sim.identifier().skipped_samples, 1);
     assert_eq!(sim.take_warnings().skipped_samples, 1);
     assert!(all_finite(&sim));
+
+    // Regression (found by the call-sequence fuzzer): a huge input derivative carried
+    // F_measured beyond the input limit at the step's end, and every later fmi2SetReal was
+    // refused for an input it did not set. The step is refused instead, state unchanged.
+    sim.set_inputs(paper_exp1::inputs(sim.time())).unwrap();
+    let before = sim.clone();
+    sim.set_input_derivatives(InputDerivatives {
+        f_measured: 1e300,
+        ..InputDerivatives::default()
+    })
+    .unwrap();
+    let e = sim.step(0.1).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SimulationError::ExtrapolatedOutOfRange {
+                name: "F_measured",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(sim.time(), before.time());
+    assert_eq!(sim.plant_state(), before.plant_state());
+    // x follows xdot: 1e12 m/s over 1 s from x = 0.5e12 m
+    let mut fast = Simulation::new(Config::default(), 0.0, Inputs::default()).unwrap();
+    fast.set_inputs(Inputs {
+        x: 0.5e12,
+        xdot: 1e12,
+        ..Inputs::default()
+    })
+    .unwrap();
+    let e = fast.step(1.0).unwrap_err();
+    assert!(
+        matches!(e, SimulationError::ExtrapolatedOutOfRange { name: "x", .. }),
+        "{e}"
+    );
 }
 
 #[test]

@@ -156,6 +156,16 @@ pub enum SimulationError {
         /// The rejected value.
         value: f64,
     },
+    /// A step that would carry an input beyond ±[`INPUT_LIMIT`] by its end (x by ẋ, the
+    /// others by their derivatives).
+    ExtrapolatedOutOfRange {
+        /// The input's interface name.
+        name: &'static str,
+        /// Its value extrapolated to the end of the step.
+        value: f64,
+        /// The step size, s.
+        h: f64,
+    },
     /// A communication step size that is not finite and positive.
     InvalidStepSize(f64),
     /// A step that would take more than [`MAX_SAMPLES_PER_STEP`] identifier samples.
@@ -182,6 +192,12 @@ impl fmt::Display for SimulationError {
             SimulationError::InputOutOfRange { name, value } => write!(
                 f,
                 "input {name} = {value} is beyond ±{INPUT_LIMIT:e}, where the model's forces \
+                 would overflow (SI units: m, m/s, V, N)"
+            ),
+            SimulationError::ExtrapolatedOutOfRange { name, value, h } => write!(
+                f,
+                "input {name}, extrapolated over the step (x by xdot, the others by their \
+                 derivatives), reaches {value} at the end of a step of {h} s, beyond ±{INPUT_LIMIT:e}, where the model's forces \
                  would overflow (SI units: m, m/s, V, N)"
             ),
             SimulationError::InconsistentState(what) => write!(f, "inconsistent state: {what}"),
@@ -563,6 +579,21 @@ impl Simulation {
         let sample_period = self.config.identifier.sample_period;
         if h / sample_period > MAX_SAMPLES_PER_STEP {
             return Err(SimulationError::StepTooLong { h, sample_period });
+        }
+        // Inputs stay within ±INPUT_LIMIT throughout the step and as the next step's
+        // starting inputs (x follows ẋ, the others their derivatives). The linear ones are
+        // largest at an end; x, quadratic, moves at most |ẋ|·h from its ends. NaN only as a
+        // dropout of F_measured.
+        let end = self.inputs_at(h);
+        for (name, value) in [
+            ("x", end.x),
+            ("xdot", end.xdot),
+            ("v", end.v),
+            ("F_measured", end.f_measured),
+        ] {
+            if value.abs() > INPUT_LIMIT || (value.is_nan() && name != "F_measured") {
+                return Err(SimulationError::ExtrapolatedOutOfRange { name, value, h });
+            }
         }
         let before = self.clone();
         match self.step_unchecked(h) {

@@ -172,7 +172,8 @@ struct Model {
     /// Values below are known (false after restoring a forged state).
     exact: bool,
     /// An input, parameter or setting outside the nominal range was accepted: steps and
-    /// outputs may fail (fmi2Error, error state) instead of succeeding.
+    /// outputs may fail (fmi2Error, error state) instead of succeeding, and steps may be
+    /// refused (fmi2Error, state unchanged).
     hostile: bool,
     /// Why the run is hostile (the first reason), for diagnostics.
     why: &'static str,
@@ -2008,7 +2009,9 @@ impl<'s, S: Source> Interp<'s, S> {
                 }
                 let m = &self.slots[k].model;
                 if m.hostile {
-                    SUCCEED.maybe_fail()
+                    // Hostile inputs or derivatives may also be refused before the step
+                    // (fmi2Error, state unchanged): an input extrapolated beyond ±1e12.
+                    SUCCEED.or(REJECT).maybe_fail()
                 } else {
                     SUCCEED
                 }
