@@ -234,3 +234,23 @@ fn measured_force_with_noise_outliers_spikes_and_dropouts() {
     println!("hostile measured force: NRMSE against the clean force {nrmse_clean:.4}, {dropouts} dropouts");
     assert!(nrmse_clean < 0.15, "{nrmse_clean}");
 }
+
+/// Regression (found by the call-sequence fuzzer): with a tiny covariance_trace_max (5e-324
+/// is > 0, so it is accepted) the trace cap scaled P to zeros, and a snapshot of the run was
+/// then refused as inconsistent when restored. An update that leaves P's diagonal
+/// non-positive (or θ̂, P non-finite) is now skipped: P stays positive definite.
+#[test]
+fn tiny_trace_cap_never_leaves_a_state_that_cannot_be_restored() {
+    for cap in [5e-324, 1e-300, 1e-20] {
+        let mut config = Config::default();
+        config.identifier.covariance_trace_max = cap;
+        let (sim, _) = run(config, 2.0, |_, t| paper_exp1::inputs(t));
+        let what = format!("covariance_trace_max = {cap:e}");
+        assert_healthy(&sim, &what);
+        assert!(sim.check_consistent().is_ok(), "{what}");
+        // the snapshot of the run restores
+        let restored: Simulation =
+            postcard::from_bytes(&postcard::to_allocvec(&sim).unwrap()).unwrap();
+        assert!(restored.check_consistent().is_ok(), "{what}: restored");
+    }
+}

@@ -434,7 +434,10 @@ fn run(options: Options) -> Result<(), String> {
                 print_summary(path, &last, &window_label(&sim), &sim);
                 let skipped = sim.identifier().skipped_samples;
                 if skipped > 0 {
-                    println!("  {skipped} samples skipped (non-finite force)");
+                    println!(
+                        "  {skipped} samples skipped (non-finite force, or an RLS update \
+                         beyond floating point)"
+                    );
                 }
             }
         }

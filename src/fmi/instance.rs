@@ -513,7 +513,7 @@ impl Instance {
         if w.skipped_samples > 0 {
             let n = w.skipped_samples;
             self.warn(&format!(
-                "{n} identifier sample(s) skipped: the target force (F_measured) is not finite (dropout); theta and P were held"
+                "{n} identifier sample(s) skipped: the target force (F_measured) is not finite (dropout), or the RLS update left the range of floating point (e.g. a tiny covariance_trace_max); theta and P were held"
             ));
         }
     }

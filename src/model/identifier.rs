@@ -195,7 +195,8 @@ pub struct Identifier {
     pub recovered: Recovered,
     /// Samples processed so far.
     pub samples: u64,
-    /// Samples skipped because the target force was not finite.
+    /// Samples skipped: the target force was not finite (a dropout), or the update was not
+    /// representable (θ̂ or P not finite, P's diagonal not positive).
     pub skipped_samples: u64,
     /// Samples that left θ̂ and P untouched because of the excitation dead zone.
     pub dead_zone_samples: u64,
@@ -292,7 +293,14 @@ impl Identifier {
         if normalized_trace > settings.covariance_trace_max {
             p *= settings.covariance_trace_max / normalized_trace;
         }
-        if theta.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite()) {
+        // An update is kept only if it is representable: θ̂ and P finite, and P's diagonal
+        // positive. Rounding or underflow can break the latter (a tiny
+        // covariance_trace_max scales P to zeros); P stays the last positive definite one,
+        // and a snapshot of the run always restores (Simulation::check_consistent).
+        let representable = theta.iter().all(|v| v.is_finite())
+            && p.iter().all(|v| v.is_finite())
+            && (0..4).all(|i| p[(i, i)] > 0.0);
+        if representable {
             self.theta = theta;
             self.covariance = p;
             self.recovered.update(&self.theta, settings.sigma2);
