@@ -410,6 +410,32 @@ impl Simulation {
         self.stats
     }
 
+    /// Every input within ±[`INPUT_LIMIT`], and finite except a NaN F_measured (a dropout).
+    /// One expression: `|value| <= limit` is false for NaN and ±∞.
+    #[inline]
+    fn inputs_acceptable(inputs: &Inputs) -> bool {
+        inputs.x.abs() <= INPUT_LIMIT
+            && inputs.xdot.abs() <= INPUT_LIMIT
+            && inputs.v.abs() <= INPUT_LIMIT
+            && (inputs.f_measured.abs() <= INPUT_LIMIT || inputs.f_measured.is_nan())
+    }
+
+    /// Which input a step would carry out of range.
+    #[cold]
+    fn extrapolation_error(end: Inputs, h: f64) -> SimulationError {
+        for (name, value) in [
+            ("x", end.x),
+            ("xdot", end.xdot),
+            ("v", end.v),
+            ("F_measured", end.f_measured),
+        ] {
+            if value.abs() > INPUT_LIMIT || (value.is_nan() && name != "F_measured") {
+                return SimulationError::ExtrapolatedOutOfRange { name, value, h };
+            }
+        }
+        unreachable!("extrapolation_error is called for unacceptable inputs only")
+    }
+
     /// What is wrong with inputs that [`Simulation::set_inputs`] refuses.
     #[cold]
     fn input_error(inputs: Inputs) -> SimulationError {
@@ -435,12 +461,7 @@ impl Simulation {
     /// non-finite `F_measured` is a dropout: those samples are skipped (and reported). Every
     /// input must lie within ±[`INPUT_LIMIT`].
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimulationError> {
-        // `|value| <= limit` is false for NaN and ±∞; only F_measured may be NaN.
-        let acceptable = inputs.x.abs() <= INPUT_LIMIT
-            && inputs.xdot.abs() <= INPUT_LIMIT
-            && inputs.v.abs() <= INPUT_LIMIT
-            && (inputs.f_measured.abs() <= INPUT_LIMIT || inputs.f_measured.is_nan());
-        if !acceptable {
+        if !Self::inputs_acceptable(&inputs) {
             return Err(Self::input_error(inputs));
         }
         if inputs.v < 0.0 && !self.negative_voltage_reported {
@@ -585,15 +606,8 @@ impl Simulation {
         // largest at an end; x, quadratic, moves at most |ẋ|·h from its ends. NaN only as a
         // dropout of F_measured.
         let end = self.inputs_at(h);
-        for (name, value) in [
-            ("x", end.x),
-            ("xdot", end.xdot),
-            ("v", end.v),
-            ("F_measured", end.f_measured),
-        ] {
-            if value.abs() > INPUT_LIMIT || (value.is_nan() && name != "F_measured") {
-                return Err(SimulationError::ExtrapolatedOutOfRange { name, value, h });
-            }
+        if !Self::inputs_acceptable(&end) {
+            return Err(Self::extrapolation_error(end, h));
         }
         let before = self.clone();
         match self.step_unchecked(h) {
