@@ -1010,7 +1010,8 @@ impl Instance {
 
     /// `fmi2DoStep` from `t` (must be the instance's time) by `h`.
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
-        if !(h.is_finite() && h > 0.0) {
+        // finite and > 0 (false for NaN), in two comparisons
+        if !(h > 0.0 && h <= f64::MAX) {
             return Err(Failure::rejected(format!(
                 "communicationStepSize = {h} must be finite and > 0"
             )));

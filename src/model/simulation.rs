@@ -594,7 +594,8 @@ impl Simulation {
     /// [t, t + h). Afterwards the inputs stand extended to t + h and the derivatives are 0.
     /// On error nothing changes.
     pub fn step(&mut self, h: f64) -> Result<(), SimulationError> {
-        if !(h.is_finite() && h > 0.0) {
+        // finite and > 0 (false for NaN), in two comparisons
+        if !(h > 0.0 && h <= f64::MAX) {
             return Err(SimulationError::InvalidStepSize(h));
         }
         let sample_period = self.config.identifier.sample_period;
