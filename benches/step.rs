@@ -10,8 +10,8 @@
 //! reaches the end. Every sample has the same number of steps (flat sampling), enough to cover
 //! a sizeable part of the scenario, whose steps differ in cost.
 //!
-//! `cargo bench --bench step` needs `target/release/libmrdamper.so` (`cargo build --release
-//! --lib`; `scripts/bench` does both); `-- --test` runs each case once (CI). The results in
+//! `cargo bench --bench step` needs the FMU's binary `target/release/libmrdamper_fmu.so`
+//! (`python3 packaging/build_fmu.py`; `scripts/bench` does both); `-- --test` runs each case once (CI). The results in
 //! `target/criterion/<preset>/<function>/<step>/new/estimates.json` are what
 //! `benches/step_report.rs` puts into docs/benchmarks.md, with the checks and tables that are not
 //! criterion's (right-hand-side evaluations and accuracy per step, long runs, threads).

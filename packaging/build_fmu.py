@@ -4,15 +4,18 @@
     python3 packaging/build_fmu.py [--target TRIPLE] [--add-binary PLATFORM=PATH ...]
                                    [--output PATH] [--no-build]
 
-Runs ``cargo build --release --lib`` (for ``--target TRIPLE`` if given), then writes
+Builds the cdylib of ``packaging/cdylib`` (the main package's FMI exports, linked with fat LTO;
+``cargo build --release --manifest-path packaging/cdylib/Cargo.toml``, for ``--target TRIPLE`` if
+given) into the main package's target directory, then writes
 ``<cargo target dir>/fmu/MRDamper.fmu`` (a zip) with
 
     modelDescription.xml                  (modelDescription/modelDescription.xml, verbatim)
-    binaries/<platform>/MRDamper.<ext>    (the cdylib; linux64, win64, darwin64, linux32, ...)
+    binaries/<platform>/MRDamper.<ext>    (that cdylib, debug sections stripped; linux64, win64,
+                                           darwin64, linux32, ...)
     documentation/index.html              (packaging/documentation.html.in, with the variable
                                            tables generated from modelDescription.xml)
 
-``--add-binary PLATFORM=PATH`` adds a binary built elsewhere (e.g. ``win64=mrdamper.dll``) so that
+``--add-binary PLATFORM=PATH`` adds a binary built elsewhere (e.g. ``win64=mrdamper_fmu.dll``) so that
 one FMU carries several platforms. Prints the path of the FMU. Python standard library only.
 """
 
@@ -63,12 +66,12 @@ def platform_of(triple: str) -> tuple[str, str, str]:
         fail(f"unknown architecture {arch!r} in target {triple!r}")
     bits = "64" if bits64 else "32"
     if "windows" in triple:
-        return f"win{bits}", "mrdamper.dll", ".dll"
+        return f"win{bits}", "mrdamper_fmu.dll", ".dll"
     if "apple" in triple or "darwin" in triple:
-        return f"darwin{bits}", "libmrdamper.dylib", ".dylib"
+        return f"darwin{bits}", "libmrdamper_fmu.dylib", ".dylib"
     if "linux" in triple:
         # FMI 2.0 predates Linux on aarch64: importers (fmpy, the fmi crate) look in linux64.
-        return f"linux{bits}", "libmrdamper.so", ".so"
+        return f"linux{bits}", "libmrdamper_fmu.so", ".so"
     fail(f"no FMI 2.0 platform folder for target {triple!r}")
     raise AssertionError
 
@@ -93,8 +96,21 @@ def target_directory() -> Path:
     return Path(json.loads(out)["target_directory"])
 
 
-def cargo_build(target: str | None) -> None:
-    cmd = ["cargo", "build", "--release", "--lib"]
+# The FMU's binary is the cdylib of packaging/cdylib (the main package's exports, linked with fat
+# LTO, which Cargo does not apply to the main package's own cdylib: its lib is also an rlib).
+CDYLIB_MANIFEST = ROOT / "packaging" / "cdylib" / "Cargo.toml"
+
+
+def cargo_build(target: str | None, target_dir: Path) -> None:
+    cmd = [
+        "cargo",
+        "build",
+        "--release",
+        "--manifest-path",
+        str(CDYLIB_MANIFEST),
+        "--target-dir",
+        str(target_dir),
+    ]
     if target:
         cmd += ["--target", target]
     print("+ " + " ".join(cmd), file=sys.stderr)
@@ -256,7 +272,7 @@ def main() -> None:
         action="append",
         default=[],
         metavar="PLATFORM=PATH",
-        help="add a binary built elsewhere, e.g. win64=path/to/mrdamper.dll (repeatable)",
+        help="add a binary built elsewhere, e.g. win64=path/to/mrdamper_fmu.dll (repeatable)",
     )
     parser.add_argument("--output", type=Path, help="FMU path (default: <target dir>/fmu/MRDamper.fmu)")
     parser.add_argument("--no-build", action="store_true", help="package the existing build, do not run cargo")
@@ -272,9 +288,9 @@ def main() -> None:
 
     triple = args.target or host_triple()
     platform, artifact, ext = platform_of(triple)
-    if not args.no_build:
-        cargo_build(args.target)
     target_dir = target_directory()
+    if not args.no_build:
+        cargo_build(args.target, target_dir)
     build_dir = target_dir / args.target / "release" if args.target else target_dir / "release"
     binaries: dict[str, Path] = {platform: build_dir / artifact}
 

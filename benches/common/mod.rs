@@ -137,11 +137,12 @@ pub struct Api {
 unsafe impl Send for Api {}
 unsafe impl Sync for Api {}
 
-/// The cdylib that `cargo build --release --lib` makes, or `$MRDAMPER_FMU_BINARY`.
+/// The FMU's binary as `packaging/build_fmu.py` builds it (the cdylib of packaging/cdylib, with
+/// LTO), or `$MRDAMPER_FMU_BINARY`.
 pub fn library_path() -> String {
     std::env::var("MRDAMPER_FMU_BINARY").unwrap_or_else(|_| {
         format!(
-            "{}/target/release/libmrdamper.so",
+            "{}/target/release/libmrdamper_fmu.so",
             env!("CARGO_MANIFEST_DIR")
         )
     })
@@ -154,7 +155,7 @@ impl Api {
         let handle = unsafe { libc::dlopen(c_path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
         assert!(
             !handle.is_null(),
-            "cannot dlopen {path} (build it: cargo build --release --lib)"
+            "cannot dlopen {path} (build it: python3 packaging/build_fmu.py)"
         );
         macro_rules! sym {
             ($name:literal, $ty:ty) => {{
