@@ -5,7 +5,7 @@
 //!   criterion's, read from `target/criterion/<preset>/<function>/<step>/new/estimates.json`
 //!   (written by `benches/step.rs`): the **median** of the samples' ns per iteration (= per
 //!   step), which the other process on a shared machine moves least, with its 95 % confidence
-//!   interval. This binary adds what criterion does not measure: the right-hand-side
+//!   interval, and the fastest sample (`sample.json`). This binary adds what criterion does not measure: the right-hand-side
 //!   evaluations per step and the force error against DOPRI5 at rtol 1e-12, and it checks that
 //!   both cases give the same outputs bit for bit.
 //! - Cost against simulated time (10/100/1000 s) and instances stepped concurrently in threads
@@ -32,11 +32,14 @@ fn criterion_home() -> PathBuf {
     }
 }
 
-/// Criterion's median ns per step of one case with its 95 % confidence interval.
+/// Criterion's median ns per step of one case with its 95 % confidence interval, and the
+/// fastest of its samples (each a whole number of scenarios): the least disturbed by the other
+/// process on a shared machine.
 struct Estimate {
     median: f64,
     lower: f64,
     upper: f64,
+    fastest: f64,
 }
 
 fn read_estimate(preset: Preset, function: &str, step: &str) -> Result<Estimate, String> {
@@ -70,10 +73,32 @@ fn read_estimate(preset: Preset, function: &str, step: &str) -> Result<Estimate,
         v.as_f64()
             .ok_or_else(|| format!("{}: no median estimate", path.display()))
     };
+    let samples_path = path.with_file_name("sample.json");
+    let samples: serde_json::Value = std::fs::read_to_string(&samples_path)
+        .map_err(|e| format!("{}: {e}", samples_path.display()))
+        .and_then(|t| {
+            serde_json::from_str(&t).map_err(|e| format!("{}: {e}", samples_path.display()))
+        })?;
+    let column = |key: &str| -> Result<Vec<f64>, String> {
+        samples[key]
+            .as_array()
+            .and_then(|a| a.iter().map(|v| v.as_f64()).collect())
+            .ok_or_else(|| format!("{}: no {key}", samples_path.display()))
+    };
+    let (iterations, times) = (column("iters")?, column("times")?);
+    let fastest = times
+        .iter()
+        .zip(&iterations)
+        .map(|(t, n)| t / n)
+        .fold(f64::INFINITY, f64::min);
+    if !fastest.is_finite() {
+        return Err(format!("{}: no samples", samples_path.display()));
+    }
     Ok(Estimate {
         median: number(&median["point_estimate"])?,
         lower: number(&median["confidence_interval"]["lower_bound"])?,
         upper: number(&median["confidence_interval"]["upper_bound"])?,
+        fastest,
     })
 }
 
@@ -113,14 +138,15 @@ fn main() {
     println!("## Cost per communication step, experiment 1 ({duration} s)\n");
     println!(
         "ns/step: criterion (`benches/step.rs`), the median of {} equal samples over {} s after\n\
-         {} s of warm-up, with its 95 % confidence interval in parentheses; C ABI / Rust is the\n\
-         ratio of the medians. RHS/step (right-hand-side evaluations) and the force error are of\n\
-         a whole run.\n",
+         {} s of warm-up, with its 95 % confidence interval in parentheses and, after the bar,\n\
+         the fastest sample (the least disturbed by other processes on a shared machine).\n\
+         C ABI / Rust: the ratio of the medians, and of the fastest samples. RHS/step\n\
+         (right-hand-side evaluations) and the force error are of a whole run.\n",
         common::SAMPLES,
         common::MEASUREMENT_SECONDS,
         common::WARM_UP_SECONDS
     );
-    println!("| preset | step | Rust direct ns/step | C ABI ns/step | C ABI / Rust | RHS/step | force error vs DOPRI5 1e-12 |");
+    println!("| preset | step | Rust direct ns/step | C ABI ns/step | C ABI / Rust: medians, fastest | RHS/step | force error vs DOPRI5 1e-12 |");
     println!("|---|---|---|---|---|---|---|");
     let mut missing = Vec::new();
     for preset in Preset::ALL {
@@ -159,11 +185,16 @@ fn main() {
             let (a, b) = (estimate(RUST_DIRECT), estimate(C_ABI));
             let show = |e: &Option<Estimate>| {
                 e.as_ref().map_or("–".to_string(), |e| {
-                    format!("{:.0} ({:.0}–{:.0})", e.median, e.lower, e.upper)
+                    format!(
+                        "{:.0} ({:.0}–{:.0}) \\| {:.0}",
+                        e.median, e.lower, e.upper, e.fastest
+                    )
                 })
             };
             let ratio = match (&a, &b) {
-                (Some(a), Some(b)) => format!("{:.3}", b.median / a.median),
+                (Some(a), Some(b)) => {
+                    format!("{:.3}, {:.3}", b.median / a.median, b.fastest / a.fastest)
+                }
                 _ => "–".to_string(),
             };
             println!(
