@@ -128,8 +128,49 @@ fn best(repeats: usize, mut f: impl FnMut() -> f64) -> f64 {
     (0..repeats).map(|_| f()).fold(f64::INFINITY, f64::min)
 }
 
+/// The steps whose instructions `-- --count` has callgrind count (`--toggle-collect`): never
+/// inlined, so that its name is in the profile.
+#[inline(never)]
+fn measured_steps(run: &mut impl Stepper) -> usize {
+    run.steps(usize::MAX)
+}
+
+/// `-- --count FUNCTION PRESET STEP`: one run of 2 000 steps of experiment 1 as FUNCTION
+/// (`rust_direct` or `c_abi`) does them, inside [`measured_steps`]; scripts/bench runs it under
+/// callgrind, which counts the instructions (repeatable, unlike wall time on a shared machine).
+fn count(args: &[String]) {
+    let [function, preset, step, ..] = args else {
+        panic!("usage: --count rust_direct|c_abi PRESET 0.1ms|1ms|10ms");
+    };
+    let preset = Preset::from_name(preset).expect("a preset name");
+    let (h, _) = common::STEPS
+        .into_iter()
+        .find(|(_, name)| name == step)
+        .expect("a step of common::STEPS");
+    let scenario = Scenario::exp1(2000.0 * h, h);
+    let steps = match function.as_str() {
+        RUST_DIRECT => {
+            let config = Config {
+                plant: preset.parameters(),
+                ..Config::default()
+            };
+            measured_steps(&mut RustRun::new(config, &scenario))
+        }
+        C_ABI => {
+            let api = Api::load(&common::library_path());
+            let mut run = FmiRun::new(&api, preset, &scenario);
+            measured_steps(&mut run)
+        }
+        other => panic!("unknown function {other}"),
+    };
+    println!("{steps}");
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(i) = args.iter().position(|a| a == "--count") {
+        return count(&args[i + 1..]);
+    }
     let smoke = args.iter().any(|a| a == "--smoke");
     let markdown = args.iter().any(|a| a == "--markdown");
     let duration = if smoke { 0.05 } else { common::DURATION };
