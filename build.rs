@@ -17,10 +17,6 @@ mod names;
 
 use names::{Causality, Known, VarType, Variability};
 
-/// `#[no_mangle]` functions of dependencies that must not be exported from the FMU binary
-/// (a test in `tests/fmi_crate.rs` checks the exported set with `nm`).
-const FOREIGN_NO_MANGLE: [&str; 1] = ["callback_log"];
-
 const MODEL_DESCRIPTION: &str = "modelDescription/modelDescription.xml";
 
 /// The FMI 2.0 `fmiModelDescription` children, in XSD order, and whether each is required.
@@ -65,18 +61,7 @@ fn main() {
     write(&out_dir.join("model_description.rs"), &generate(&md));
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         let script = out_dir.join("exports.map");
-        let mut map = String::from("{\n  global:\n");
-        for f in names::EXPORTED_FUNCTIONS {
-            let _ = writeln!(map, "    {f};");
-        }
-        // rustc's own version script lists every `#[no_mangle]` symbol of every crate as
-        // global (fmi-sys has `callback_log`); an explicit `local:` entry overrides that.
-        map.push_str("  local:\n");
-        for symbol in FOREIGN_NO_MANGLE {
-            let _ = writeln!(map, "    {symbol};");
-        }
-        map.push_str("    *;\n};\n");
-        write(&script, &map);
+        write(&script, &names::linker_version_script());
         println!(
             "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
             script.display()

@@ -2,15 +2,11 @@
 //! functions and nothing else (the list is the one the main package checks and tests:
 //! `src/fmi/names.rs`).
 
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 #[path = "../../src/fmi/names.rs"]
 #[allow(dead_code)]
 mod names;
-
-/// `#[no_mangle]` symbols of dependencies that must not be exported (fmi-sys's logger shim).
-const FOREIGN_NO_MANGLE: [&str; 1] = ["callback_log"];
 
 fn main() {
     println!("cargo:rerun-if-changed=../../src/fmi/names.rs");
@@ -20,16 +16,7 @@ fn main() {
     }
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR is set by cargo"));
     let script = out_dir.join("exports.map");
-    let mut map = String::from("{\n  global:\n");
-    for f in names::EXPORTED_FUNCTIONS {
-        let _ = writeln!(map, "    {f};");
-    }
-    map.push_str("  local:\n");
-    for symbol in FOREIGN_NO_MANGLE {
-        let _ = writeln!(map, "    {symbol};");
-    }
-    map.push_str("    *;\n};\n");
-    std::fs::write(&script, map).expect("write the version script");
+    std::fs::write(&script, names::linker_version_script()).expect("write the version script");
     println!(
         "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
         script.display()

@@ -370,3 +370,23 @@ pub const EXPORTED_FUNCTIONS: [&str; 34] = [
     "fmi2GetBooleanStatus",
     "fmi2GetStringStatus",
 ];
+
+/// `#[no_mangle]` functions of dependencies that must not be exported from the FMU's binary
+/// (fmi-sys's logger shim; `tests/fmi_crate.rs` checks the exported set with `nm`).
+pub const FOREIGN_NO_MANGLE: [&str; 1] = ["callback_log"];
+
+/// The GNU linker version script that exports [`EXPORTED_FUNCTIONS`] and nothing else (rustc's
+/// own script lists every `#[no_mangle]` symbol of every crate as global; the explicit
+/// `local:` entries override that). Written by the build scripts of both cdylibs.
+pub fn linker_version_script() -> String {
+    let mut map = String::from("{\n  global:\n");
+    for f in EXPORTED_FUNCTIONS {
+        map.push_str(&format!("    {f};\n"));
+    }
+    map.push_str("  local:\n");
+    for symbol in FOREIGN_NO_MANGLE {
+        map.push_str(&format!("    {symbol};\n"));
+    }
+    map.push_str("    *;\n};\n");
+    map
+}
