@@ -125,6 +125,13 @@ unsafe fn call(
     }
 }
 
+/// The error for a NULL array of non-zero length.
+#[cold]
+#[inline(never)]
+fn null_array(what: &str, n: usize) -> Failure {
+    Failure::rejected(format!("{what} is NULL but its length is {n}"))
+}
+
 /// An input array of `n` elements.
 ///
 /// # Safety
@@ -135,9 +142,7 @@ unsafe fn input_slice<'a, T>(p: *const T, n: usize, what: &str) -> CallResult<&'
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(Failure::rejected(format!(
-            "{what} is NULL but its length is {n}"
-        )));
+        return Err(null_array(what, n));
     }
     // SAFETY: non-null, and the caller guarantees n valid elements (FMI 2.0 array contract).
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
@@ -153,9 +158,7 @@ unsafe fn output_slice<'a, T>(p: *mut T, n: usize, what: &str) -> CallResult<&'a
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(Failure::rejected(format!(
-            "{what} is NULL but its length is {n}"
-        )));
+        return Err(null_array(what, n));
     }
     // SAFETY: non-null, and the caller guarantees n writable elements (FMI 2.0 array
     // contract); the master does not access them during the call.

@@ -1017,7 +1017,14 @@ impl Instance {
             )));
         }
         let time = self.data.time();
-        let tolerance = (1e-9 * t.abs().max(1.0)).min(0.5 * h);
+        // 1e-9·max(1, |t|), at most h/2; plain comparisons (t is checked for NaN below, h is
+        // finite and > 0).
+        let scale = if t.abs() > 1.0 { t.abs() } else { 1.0 };
+        let tolerance = if 1e-9 * scale < 0.5 * h {
+            1e-9 * scale
+        } else {
+            0.5 * h
+        };
         if !t.is_finite() || (t - time).abs() > tolerance {
             return Err(Failure::rejected(format!(
                 "currentCommunicationPoint = {t} is not the FMU's time {time} (steps must follow each other; to go back, use fmi2SetFMUstate)"
@@ -1052,7 +1059,11 @@ impl Instance {
             }
             other => Failure::rejected(other.to_string()),
         })?;
-        let warnings = sim.take_warnings();
+        let warnings = if sim.has_warnings() {
+            sim.take_warnings()
+        } else {
+            Warnings::default()
+        };
         if let Some(dx) = self.data.der_x.take() {
             if (dx - xdot).abs() > 1e-9 * dx.abs().max(xdot.abs()).max(1e-12) {
                 self.warn(&format!(
