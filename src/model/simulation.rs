@@ -197,8 +197,9 @@ impl fmt::Display for SimulationError {
             SimulationError::ExtrapolatedOutOfRange { name, value, h } => write!(
                 f,
                 "input {name}, extrapolated over the step (x by xdot, the others by their \
-                 derivatives), reaches {value} at the end of a step of {h} s, beyond ±{INPUT_LIMIT:e}, where the model's forces \
-                 would overflow (SI units: m, m/s, V, N)"
+                 derivatives), reaches {value} at the end of a step of {h} s, beyond \
+                 ±{INPUT_LIMIT:e}, where the model's forces would overflow (SI units: m, m/s, \
+                 V, N)"
             ),
             SimulationError::InconsistentState(what) => write!(f, "inconsistent state: {what}"),
             SimulationError::StepTooLong { h, sample_period } => write!(
@@ -611,7 +612,7 @@ impl Simulation {
             return Err(Self::extrapolation_error(end, h));
         }
         let before = self.clone();
-        match self.step_unchecked(h) {
+        match self.step_unchecked(h, end) {
             Ok(()) => Ok(()),
             Err(e) => {
                 *self = before;
@@ -620,7 +621,8 @@ impl Simulation {
         }
     }
 
-    fn step_unchecked(&mut self, h: f64) -> Result<(), SimulationError> {
+    /// [`Simulation::step`] after its checks; `end` are the inputs extended to t + h.
+    fn step_unchecked(&mut self, h: f64, end: Inputs) -> Result<(), SimulationError> {
         let t0 = self.time;
         let t_end = t0 + h;
         let ts = self.config.identifier.sample_period;
@@ -648,7 +650,7 @@ impl Simulation {
             self.next_sample += 1;
         }
         self.advance(tau, h)?;
-        self.inputs = self.inputs_at(h);
+        self.inputs = end;
         self.derivatives = InputDerivatives::default();
         self.time = t_end;
         Ok(())
