@@ -656,7 +656,8 @@ impl Instance {
         })
     }
 
-    /// `fmi2GetReal`. One pass, no allocation: each output is computed when asked for. On error the values already written are unspecified (FMI 2.0 §2.1.7).
+    /// `fmi2GetReal`. One pass, no allocation: each output is computed when asked for. On
+    /// error the values already written are unspecified (FMI 2.0 §2.1.7).
     pub fn get_real(&mut self, vr: &[u32], value: &mut [f64]) -> CallResult {
         if self.get_real_of_run(vr, value) {
             Ok(())
