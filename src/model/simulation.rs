@@ -421,20 +421,17 @@ impl Simulation {
             && (inputs.f_measured.abs() <= INPUT_LIMIT || inputs.f_measured.is_nan())
     }
 
-    /// Which input a step would carry out of range.
+    /// Which input a step would carry out of range: the one [`Simulation::input_error`]
+    /// names, as the end of an extrapolation.
     #[cold]
     fn extrapolation_error(end: Inputs, h: f64) -> SimulationError {
-        for (name, value) in [
-            ("x", end.x),
-            ("xdot", end.xdot),
-            ("v", end.v),
-            ("F_measured", end.f_measured),
-        ] {
-            if value.abs() > INPUT_LIMIT || (value.is_nan() && name != "F_measured") {
-                return SimulationError::ExtrapolatedOutOfRange { name, value, h };
+        match Self::input_error(end) {
+            SimulationError::NonFiniteInput { name, value }
+            | SimulationError::InputOutOfRange { name, value } => {
+                SimulationError::ExtrapolatedOutOfRange { name, value, h }
             }
+            other => other,
         }
-        unreachable!("extrapolation_error is called for unacceptable inputs only")
     }
 
     /// What is wrong with inputs that [`Simulation::set_inputs`] refuses.
