@@ -241,3 +241,62 @@ mod tests {
         assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
     }
 }
+
+/// States serialized by earlier releases must still be accepted (interface.md: "Serialized FMU
+/// states of earlier versions must still be accepted"). The fixtures were written by the
+/// release before the observer bank (format version 1) from the runs rebuilt here; the current
+/// code must decode each into exactly the data the same calls give now.
+#[cfg(test)]
+mod earlier_releases {
+    use super::*;
+    use crate::fmi::instance::Instance;
+    use crate::fmi::logging::Logger;
+
+    fn vr(name: &str) -> u32 {
+        crate::fmi::description::by_name(name).unwrap().vr
+    }
+
+    /// Instantiated, with λ and σ2 changed.
+    fn instantiated() -> ModelData {
+        let mut inst = Instance::new(Logger::silent());
+        inst.set_real(&[vr("lambda"), vr("sigma2")], &[0.998, 2100.0])
+            .unwrap();
+        inst.data
+    }
+
+    /// The `spencer1997` plant after 0.5 s of experiment 1 at 1 ms.
+    fn running() -> ModelData {
+        let mut inst = Instance::new(Logger::silent());
+        let p = crate::model::Preset::Spencer1997.parameters();
+        for n in crate::model::PlantParameters::NAMES {
+            inst.set_real(&[vr(n)], &[p.get(n).unwrap()]).unwrap();
+        }
+        inst.enter_initialization_mode().unwrap();
+        let io = [vr("x"), vr("xdot"), vr("v")];
+        let inputs = crate::model::scenario::paper_exp1::inputs;
+        let i = inputs(0.0);
+        inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
+        inst.exit_initialization_mode().unwrap();
+        for k in 0..500 {
+            let t = k as f64 * 1e-3;
+            let i = inputs(t);
+            inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
+            inst.do_step(t, 1e-3).unwrap();
+        }
+        inst.data
+    }
+
+    #[test]
+    fn version_1_states_decode_to_the_same_data() {
+        for (file, expected) in [
+            ("fmu_state_v1_instantiated.bin", instantiated()),
+            ("fmu_state_v1_running.bin", running()),
+        ] {
+            let path = format!("{}/tests/fixtures/{file}", env!("CARGO_MANIFEST_DIR"));
+            let blob = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+            assert_eq!(u32::from_le_bytes(blob[8..12].try_into().unwrap()), 1, "{file}");
+            let data = deserialize(&blob).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!(data, expected, "{file}");
+        }
+    }
+}
