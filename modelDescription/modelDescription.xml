@@ -6,8 +6,8 @@
   Contract: shared/spec/interface.md (names, units, parameters, capabilities).
 
   Value references: FMI 2.0 has one value-reference space per base type. Reals: inputs 0-3,
-  outputs 10-24, plant parameters 100-113, identifier parameters 200-214, tolerance 300.
-  Integer 1000, Boolean 2000 (kept apart from the Reals as well, for importers that key by
+  outputs 10-24 and 30-55 (the bank and the inverse model), plant parameters 100-113, identifier
+  parameters 200-214 and 220-249 (the bank), tolerance 300. Integers 1000-1001, Boolean 2000 (kept apart from the Reals as well, for importers that key by
   value reference alone).
 
   ModelStructure indices are the 1-based positions of the ScalarVariables below:
@@ -21,11 +21,15 @@
   38 sigma2    39 theta1_start  40 theta2_start  41 theta3_start  42 theta4_start
   43 P0_1      44 P0_2       45 P0_3        46 P0_4       47 sigma1_min  48 kappa_min
   49 covariance_trace_max    50 tolerance   51 excitation_min
+  52 identifier_model        53-56 bank_rate_1..4       57 bank_P0   58 bank_covariance_trace_max
+  59-78 bank_theta_start_1..20                        79-98 bank_theta_1..20
+  99 yield_force            100 post_yield_damping     101 stiffness_hat    102 force_offset
+ 103 F_hat_v0               104 dF_hat_dv
 -->
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="MRDamper"
-  guid="{01652e44-c268-4032-b99a-4db0c0dcc28d}"
+  guid="{7c1f3a52-5d0e-4b8e-9a61-2f4d8c3b9e17}"
   description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification of a LuGre model with voltage (Alvarez and Jimenez, IFAC 2002)"
   version="0.1.0"
   generationTool="mrdamper (hand-written modelDescription.xml, Rust cdylib)"
@@ -79,6 +83,9 @@
     </Unit>
     <Unit name="N">
       <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N/V">
+      <BaseUnit m="-1" s="1" A="1"/>
     </Unit>
     <Unit name="V/N">
       <BaseUnit m="1" s="-1" A="-1"/>
@@ -292,6 +299,166 @@
     <!-- 51 --><ScalarVariable name="excitation_min" valueReference="214" causality="parameter" variability="fixed" initial="exact" description="Dead zone of the identifier: a sample whose normalized excitation U'*diag(P0)*U is below this leaves theta and P untouched (prevents covariance wind-up without excitation); 0 switches it off; >= 0">
       <Real unit="1" min="0" start="1"/>
     </ScalarVariable>
+    <!-- Observer-bank identifier (model.md §7) and the inverse model -->
+    <!-- 52 --><ScalarVariable name="identifier_model" valueReference="1001" causality="parameter" variability="fixed" initial="exact" description="Identified model: 1 = the paper's LuGre identifier (Eqs. 5-17), 2 = the observer bank (four fixed-rate observers, 20-term regressor, scaled RLS)">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 53 --><ScalarVariable name="bank_rate_1" valueReference="220" causality="parameter" variability="fixed" initial="exact" description="Fixed rate kappa_1 of observer 1 of the bank: dz_hat_1/dt = xdot - kappa_1*|xdot|*z_hat_1; > 0">
+      <Real unit="1/m" displayUnit="1/cm" start="3000"/>
+    </ScalarVariable>
+    <!-- 54 --><ScalarVariable name="bank_rate_2" valueReference="221" causality="parameter" variability="fixed" initial="exact" description="Fixed rate kappa_2 of observer 2 of the bank: dz_hat_2/dt = xdot - kappa_2*|xdot|*z_hat_2; > 0">
+      <Real unit="1/m" displayUnit="1/cm" start="10000"/>
+    </ScalarVariable>
+    <!-- 55 --><ScalarVariable name="bank_rate_3" valueReference="222" causality="parameter" variability="fixed" initial="exact" description="Fixed rate kappa_3 of observer 3 of the bank: dz_hat_3/dt = xdot - kappa_3*|xdot|*z_hat_3; > 0">
+      <Real unit="1/m" displayUnit="1/cm" start="30000"/>
+    </ScalarVariable>
+    <!-- 56 --><ScalarVariable name="bank_rate_4" valueReference="223" causality="parameter" variability="fixed" initial="exact" description="Fixed rate kappa_4 of observer 4 of the bank: dz_hat_4/dt = xdot - kappa_4*|xdot|*z_hat_4; > 0">
+      <Real unit="1/m" displayUnit="1/cm" start="100000"/>
+    </ScalarVariable>
+    <!-- 57 --><ScalarVariable name="bank_P0" valueReference="224" causality="parameter" variability="fixed" initial="exact" description="Initial covariance of the bank: P(0) = bank_P0*I on the scaled theta; > 0">
+      <Real unit="1" start="100"/>
+    </ScalarVariable>
+    <!-- 58 --><ScalarVariable name="bank_covariance_trace_max" valueReference="225" causality="parameter" variability="fixed" initial="exact" description="Bound on the trace of the bank's covariance (scaled theta); P is scaled down when it is exceeded; > 0">
+      <Real unit="1" start="1e6"/>
+    </ScalarVariable>
+    <!-- 59 --><ScalarVariable name="bank_theta_start_1" valueReference="230" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_1 (coefficient of z_hat_1), e.g. a model identified before">
+      <Real unit="N/m" displayUnit="N/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 60 --><ScalarVariable name="bank_theta_start_2" valueReference="231" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_2 (coefficient of z_hat_1*v), e.g. a model identified before">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 61 --><ScalarVariable name="bank_theta_start_3" valueReference="232" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_3 (coefficient of -|xdot|*z_hat_1), e.g. a model identified before">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2" start="0"/>
+    </ScalarVariable>
+    <!-- 62 --><ScalarVariable name="bank_theta_start_4" valueReference="233" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_4 (coefficient of -|xdot|*z_hat_1*v), e.g. a model identified before">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 63 --><ScalarVariable name="bank_theta_start_5" valueReference="234" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_5 (coefficient of z_hat_2), e.g. a model identified before">
+      <Real unit="N/m" displayUnit="N/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 64 --><ScalarVariable name="bank_theta_start_6" valueReference="235" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_6 (coefficient of z_hat_2*v), e.g. a model identified before">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 65 --><ScalarVariable name="bank_theta_start_7" valueReference="236" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_7 (coefficient of -|xdot|*z_hat_2), e.g. a model identified before">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2" start="0"/>
+    </ScalarVariable>
+    <!-- 66 --><ScalarVariable name="bank_theta_start_8" valueReference="237" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_8 (coefficient of -|xdot|*z_hat_2*v), e.g. a model identified before">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 67 --><ScalarVariable name="bank_theta_start_9" valueReference="238" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_9 (coefficient of z_hat_3), e.g. a model identified before">
+      <Real unit="N/m" displayUnit="N/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 68 --><ScalarVariable name="bank_theta_start_10" valueReference="239" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_10 (coefficient of z_hat_3*v), e.g. a model identified before">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 69 --><ScalarVariable name="bank_theta_start_11" valueReference="240" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_11 (coefficient of -|xdot|*z_hat_3), e.g. a model identified before">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2" start="0"/>
+    </ScalarVariable>
+    <!-- 70 --><ScalarVariable name="bank_theta_start_12" valueReference="241" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_12 (coefficient of -|xdot|*z_hat_3*v), e.g. a model identified before">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 71 --><ScalarVariable name="bank_theta_start_13" valueReference="242" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_13 (coefficient of z_hat_4), e.g. a model identified before">
+      <Real unit="N/m" displayUnit="N/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 72 --><ScalarVariable name="bank_theta_start_14" valueReference="243" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_14 (coefficient of z_hat_4*v), e.g. a model identified before">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 73 --><ScalarVariable name="bank_theta_start_15" valueReference="244" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_15 (coefficient of -|xdot|*z_hat_4), e.g. a model identified before">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2" start="0"/>
+    </ScalarVariable>
+    <!-- 74 --><ScalarVariable name="bank_theta_start_16" valueReference="245" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_16 (coefficient of -|xdot|*z_hat_4*v), e.g. a model identified before">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 75 --><ScalarVariable name="bank_theta_start_17" valueReference="246" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_17 (coefficient of xdot), e.g. a model identified before">
+      <Real unit="N.s/m" displayUnit="N.s/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 76 --><ScalarVariable name="bank_theta_start_18" valueReference="247" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_18 (coefficient of xdot*v), e.g. a model identified before">
+      <Real unit="N.s/(m.V)" displayUnit="N.s/(cm.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 77 --><ScalarVariable name="bank_theta_start_19" valueReference="248" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_19 (coefficient of x), e.g. a model identified before">
+      <Real unit="N/m" displayUnit="N/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 78 --><ScalarVariable name="bank_theta_start_20" valueReference="249" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bank_theta_20 (coefficient of 1), e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 79 --><ScalarVariable name="bank_theta_1" valueReference="30" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_1 (0 with identifier_model = 1)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 80 --><ScalarVariable name="bank_theta_2" valueReference="31" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_1*v (0 with identifier_model = 1)">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)"/>
+    </ScalarVariable>
+    <!-- 81 --><ScalarVariable name="bank_theta_3" valueReference="32" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_1 (0 with identifier_model = 1)">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2"/>
+    </ScalarVariable>
+    <!-- 82 --><ScalarVariable name="bank_theta_4" valueReference="33" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_1*v (0 with identifier_model = 1)">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)"/>
+    </ScalarVariable>
+    <!-- 83 --><ScalarVariable name="bank_theta_5" valueReference="34" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_2 (0 with identifier_model = 1)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 84 --><ScalarVariable name="bank_theta_6" valueReference="35" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_2*v (0 with identifier_model = 1)">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)"/>
+    </ScalarVariable>
+    <!-- 85 --><ScalarVariable name="bank_theta_7" valueReference="36" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_2 (0 with identifier_model = 1)">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2"/>
+    </ScalarVariable>
+    <!-- 86 --><ScalarVariable name="bank_theta_8" valueReference="37" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_2*v (0 with identifier_model = 1)">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)"/>
+    </ScalarVariable>
+    <!-- 87 --><ScalarVariable name="bank_theta_9" valueReference="38" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_3 (0 with identifier_model = 1)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 88 --><ScalarVariable name="bank_theta_10" valueReference="39" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_3*v (0 with identifier_model = 1)">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)"/>
+    </ScalarVariable>
+    <!-- 89 --><ScalarVariable name="bank_theta_11" valueReference="40" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_3 (0 with identifier_model = 1)">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2"/>
+    </ScalarVariable>
+    <!-- 90 --><ScalarVariable name="bank_theta_12" valueReference="41" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_3*v (0 with identifier_model = 1)">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)"/>
+    </ScalarVariable>
+    <!-- 91 --><ScalarVariable name="bank_theta_13" valueReference="42" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_4 (0 with identifier_model = 1)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 92 --><ScalarVariable name="bank_theta_14" valueReference="43" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of z_hat_4*v (0 with identifier_model = 1)">
+      <Real unit="N/(m.V)" displayUnit="N/(cm.V)"/>
+    </ScalarVariable>
+    <!-- 93 --><ScalarVariable name="bank_theta_15" valueReference="44" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_4 (0 with identifier_model = 1)">
+      <Real unit="N.s/m2" displayUnit="N.s/cm2"/>
+    </ScalarVariable>
+    <!-- 94 --><ScalarVariable name="bank_theta_16" valueReference="45" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of -|xdot|*z_hat_4*v (0 with identifier_model = 1)">
+      <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)"/>
+    </ScalarVariable>
+    <!-- 95 --><ScalarVariable name="bank_theta_17" valueReference="46" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of xdot (0 with identifier_model = 1)">
+      <Real unit="N.s/m" displayUnit="N.s/cm"/>
+    </ScalarVariable>
+    <!-- 96 --><ScalarVariable name="bank_theta_18" valueReference="47" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of xdot*v (0 with identifier_model = 1)">
+      <Real unit="N.s/(m.V)" displayUnit="N.s/(cm.V)"/>
+    </ScalarVariable>
+    <!-- 97 --><ScalarVariable name="bank_theta_19" valueReference="48" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of x (0 with identifier_model = 1)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 98 --><ScalarVariable name="bank_theta_20" valueReference="49" causality="output" variability="continuous" description="Observer bank: estimate of the coefficient of 1 (0 with identifier_model = 1)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 99 --><ScalarVariable name="yield_force" valueReference="50" causality="output" variability="continuous" description="Steady-sliding yield force of the identified model at the latest sample's voltage: sum_j (theta_zj + theta_zvj*v)/kappa_j (bank), theta1*v/kappa(v) (paper); 0 before the first sample">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 100 --><ScalarVariable name="post_yield_damping" valueReference="51" causality="output" variability="continuous" description="Steady-sliding (post-yield) damping of the identified model at the latest sample's voltage: theta_xd + theta_xdv*v - sum_j (theta_azj + theta_azvj*v)/kappa_j (bank), theta4 - (theta2 + theta3*v)/kappa(v) = theta4 - sigma1_hat unless kappa is at kappa_min (paper); 0 before the first sample">
+      <Real unit="N.s/m" displayUnit="N.s/cm"/>
+    </ScalarVariable>
+    <!-- 101 --><ScalarVariable name="stiffness_hat" valueReference="52" causality="output" variability="continuous" description="Identified stiffness k = theta_x of the bank at the latest sample (0 for the paper's model and before the first sample)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 102 --><ScalarVariable name="force_offset" valueReference="53" causality="output" variability="continuous" description="Identified force offset f0 = theta_1 of the bank at the latest sample (0 for the paper's model and before the first sample)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 103 --><ScalarVariable name="F_hat_v0" valueReference="54" causality="output" variability="continuous" description="Inverse model: identified force at v = 0 for the current inputs x, xdot, the observer state(s) now and the latest estimate; the next sample predicts F_hat = F_hat_v0 + dF_hat_dv*v">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 104 --><ScalarVariable name="dF_hat_dv" valueReference="55" causality="output" variability="continuous" description="Inverse model: derivative of the identified force with respect to v at the same point">
+      <Real unit="N/V"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -313,6 +480,34 @@
       <Unknown index="17" dependencies=""/>
       <Unknown index="18" dependencies=""/>
       <Unknown index="19" dependencies=""/>
+      <!-- the bank: outputs of the latest sample -->
+      <Unknown index="79" dependencies=""/>
+      <Unknown index="80" dependencies=""/>
+      <Unknown index="81" dependencies=""/>
+      <Unknown index="82" dependencies=""/>
+      <Unknown index="83" dependencies=""/>
+      <Unknown index="84" dependencies=""/>
+      <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies=""/>
+      <Unknown index="87" dependencies=""/>
+      <Unknown index="88" dependencies=""/>
+      <Unknown index="89" dependencies=""/>
+      <Unknown index="90" dependencies=""/>
+      <Unknown index="91" dependencies=""/>
+      <Unknown index="92" dependencies=""/>
+      <Unknown index="93" dependencies=""/>
+      <Unknown index="94" dependencies=""/>
+      <Unknown index="95" dependencies=""/>
+      <Unknown index="96" dependencies=""/>
+      <Unknown index="97" dependencies=""/>
+      <Unknown index="98" dependencies=""/>
+      <Unknown index="99" dependencies=""/>
+      <Unknown index="100" dependencies=""/>
+      <Unknown index="101" dependencies=""/>
+      <Unknown index="102" dependencies=""/>
+      <!-- the inverse model at the current inputs: x enters through the bank's x term, xdot through every term -->
+      <Unknown index="103" dependencies="1 2"/>
+      <Unknown index="104" dependencies="2"/>
     </Outputs>
     <InitialUnknowns>
       <!-- At the start y = x, z = 0, u = 0: F = c1a*c0a*xdot/(c0a + c1a) + k1*(x - x0) -->
@@ -334,6 +529,36 @@
       <Unknown index="17" dependencies=""/>
       <Unknown index="18" dependencies="1"/>
       <Unknown index="19" dependencies=""/>
+      <!-- bank: theta = bank_theta_start with identifier_model = 2, 0 otherwise -->
+      <Unknown index="79" dependencies="52 59"/>
+      <Unknown index="80" dependencies="52 60"/>
+      <Unknown index="81" dependencies="52 61"/>
+      <Unknown index="82" dependencies="52 62"/>
+      <Unknown index="83" dependencies="52 63"/>
+      <Unknown index="84" dependencies="52 64"/>
+      <Unknown index="85" dependencies="52 65"/>
+      <Unknown index="86" dependencies="52 66"/>
+      <Unknown index="87" dependencies="52 67"/>
+      <Unknown index="88" dependencies="52 68"/>
+      <Unknown index="89" dependencies="52 69"/>
+      <Unknown index="90" dependencies="52 70"/>
+      <Unknown index="91" dependencies="52 71"/>
+      <Unknown index="92" dependencies="52 72"/>
+      <Unknown index="93" dependencies="52 73"/>
+      <Unknown index="94" dependencies="52 74"/>
+      <Unknown index="95" dependencies="52 75"/>
+      <Unknown index="96" dependencies="52 76"/>
+      <Unknown index="97" dependencies="52 77"/>
+      <Unknown index="98" dependencies="52 78"/>
+      <!-- sliding values, stiffness and offset are those of the latest sample: none yet -->
+      <Unknown index="99" dependencies=""/>
+      <Unknown index="100" dependencies=""/>
+      <Unknown index="101" dependencies=""/>
+      <Unknown index="102" dependencies=""/>
+      <!-- with z_hat = 0: theta4_start*xdot (paper), or the bank's xdot, x and 1 terms -->
+      <Unknown index="103" dependencies="1 2 42 52 75 77 78"/>
+      <!-- with z_hat = 0: 0 (paper), or the bank's xdot*v term -->
+      <Unknown index="104" dependencies="2 52 76"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -4,6 +4,7 @@
 //! every rejection must carry the line number, which a hand-written reader gives for free.
 
 use crate::model::scenario::Row;
+use crate::model::Outputs;
 use std::fmt;
 use std::io::{self, Write};
 
@@ -129,42 +130,28 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
     Ok(Table { columns, rows })
 }
 
-/// The header of the CLI's output CSV: the time, then the inputs and outputs by interface name.
-pub const OUTPUT_HEADER: &str = "time,x,xdot,v,F_measured,F,F_hat,F_error,theta1,theta2,theta3,\
-theta4,sigma0,sigma1,a0,a1,z_hat,z,y,u";
+/// The header of the CLI's output CSV: the time, then the inputs and outputs by interface name
+/// (those of [`Outputs::NAMES`], in the model description's order).
+pub fn output_header() -> String {
+    let mut header = String::from("time,x,xdot,v,F_measured");
+    for name in Outputs::NAMES {
+        header.push(',');
+        header.push_str(name);
+    }
+    header
+}
 
 /// Writes one row with every number in Rust's shortest round-trip form, so a reader gets the
 /// exact binary values back.
 pub fn write_row(out: &mut impl Write, row: &Row) -> io::Result<()> {
     let i = &row.inputs;
-    let o = &row.outputs;
-    let values = [
-        row.time,
-        i.x,
-        i.xdot,
-        i.v,
-        i.f_measured,
-        o.f,
-        o.f_hat,
-        o.f_error,
-        o.theta[0],
-        o.theta[1],
-        o.theta[2],
-        o.theta[3],
-        o.sigma0,
-        o.sigma1,
-        o.a0,
-        o.a1,
-        o.z_hat,
-        o.z,
-        o.y,
-        o.u,
-    ];
-    for (k, v) in values.iter().enumerate() {
-        if k > 0 {
-            out.write_all(b",")?;
-        }
-        write!(out, "{v:?}")?;
+    write!(
+        out,
+        "{:?},{:?},{:?},{:?},{:?}",
+        row.time, i.x, i.xdot, i.v, i.f_measured
+    )?;
+    for v in row.outputs.values() {
+        write!(out, ",{v:?}")?;
     }
     out.write_all(b"\n")
 }

@@ -45,7 +45,18 @@ fn paper_exp1_writes_the_reference_csv_and_a_summary() {
         "{summary}"
     );
     let (header, rows) = read_csv(&out);
-    assert_eq!(header.join(","), mrdamper::io::OUTPUT_HEADER);
+    // time, then the FMU's inputs and outputs in the model description's order
+    use mrdamper::fmi::description::VARIABLES;
+    use mrdamper::fmi::names::Causality;
+    let expected: Vec<&str> = std::iter::once("time")
+        .chain(
+            [Causality::Input, Causality::Output]
+                .iter()
+                .flat_map(|c| VARIABLES.iter().filter(move |v| v.causality == *c))
+                .map(|v| v.name),
+        )
+        .collect();
+    assert_eq!(header, expected);
     assert_eq!(rows.len(), 36001);
     // The CSV is the library's run, number for number (shortest round-trip formatting).
     let (lib_rows, _) =

@@ -80,24 +80,8 @@ fn all_outputs() -> Vec<(&'static str, u32)> {
 }
 
 fn reference_value(o: &Outputs, name: &str) -> f64 {
-    match name {
-        "F" => o.f,
-        "F_hat" => o.f_hat,
-        "F_error" => o.f_error,
-        "theta1" => o.theta[0],
-        "theta2" => o.theta[1],
-        "theta3" => o.theta[2],
-        "theta4" => o.theta[3],
-        "sigma0" => o.sigma0,
-        "sigma1" => o.sigma1,
-        "a0" => o.a0,
-        "a1" => o.a1,
-        "z_hat" => o.z_hat,
-        "z" => o.z,
-        "y" => o.y,
-        "u" => o.u,
-        other => panic!("unknown output {other}"),
-    }
+    o.get(name)
+        .unwrap_or_else(|| panic!("unknown output {name}"))
 }
 
 fn close(a: f64, b: f64) -> bool {

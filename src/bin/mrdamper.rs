@@ -1,9 +1,9 @@
 //! `mrdamper`: the Rust reference of the MR damper FMU. Runs the paper's experiments, an input
 //! file or an identification from measured data, and writes CSV with the interface names.
 
-use mrdamper::io::{read_table, write_row, Column, OUTPUT_HEADER};
+use mrdamper::io::{output_header, read_table, write_row, Column};
 use mrdamper::model::scenario::{self, Row};
-use mrdamper::model::{Config, ForceSource, Inputs, Method, Preset, Simulation};
+use mrdamper::model::{Config, ForceSource, IdentifierModel, Inputs, Method, Preset, Simulation};
 use std::fs::File;
 use std::io::{self, BufWriter, IsTerminal, Write};
 use std::process::ExitCode;
@@ -34,7 +34,12 @@ OPTIONS:
   --kappa-min K            lower bound of the observer rate in 1/m (default 4000)
   --trace-max T            bound on the normalized covariance trace (default 1e4)
   --excitation-min E       dead zone: skip RLS updates with U'*diag(P0)*U < E (default 1, 0 = off)
-  --freeze                 identification off (theta held at --theta-start)
+  --freeze                 identification off (theta held at its start values)
+  --identifier paper|bank  identified model: the paper's LuGre identifier (default) or the
+                           observer bank (four fixed-rate observers, 20-term regressor)
+  --bank-rates A,B,C,D     the bank's observer rates in 1/m (default 3000,10000,30000,100000)
+  --bank-p0 P              the bank's initial covariance P0*I on the scaled theta (default 100)
+  --bank-trace-max T       bound on the trace of the bank's scaled covariance (default 1e6)
   --source plant|measured  force the identifier fits with --inputs (default plant;
                            measured needs an F_measured column)
   --quiet                  no progress, no summary
@@ -169,6 +174,18 @@ fn parse_args() -> Result<Options, String> {
             Long("trace-max") => id.covariance_trace_max = number(&mut parser, "trace-max")?,
             Long("excitation-min") => id.excitation_min = number(&mut parser, "excitation-min")?,
             Long("freeze") => id.enabled = false,
+            Long("identifier") => {
+                let name = text(&mut parser)?;
+                config.identifier_model = IdentifierModel::from_name(&name)
+                    .ok_or_else(|| format!("--identifier: `{name}` is not paper or bank"))?;
+            }
+            Long("bank-rates") => {
+                config.bank.rates = parse_list4(&text(&mut parser)?, "--bank-rates")?
+            }
+            Long("bank-p0") => config.bank.p0 = number(&mut parser, "bank-p0")?,
+            Long("bank-trace-max") => {
+                config.bank.covariance_trace_max = number(&mut parser, "bank-trace-max")?
+            }
             Long("source") => {
                 source = Some(match text(&mut parser)?.as_str() {
                     "plant" => ForceSource::Plant,
@@ -263,7 +280,7 @@ fn open_out(path: &Option<String>) -> Result<Option<Box<dyn Write>>, String> {
             File::create(path).map_err(|e| format!("cannot create {path}: {e}"))?,
         ))
     };
-    writeln!(w, "{OUTPUT_HEADER}").map_err(|e| e.to_string())?;
+    writeln!(w, "{}", output_header()).map_err(|e| e.to_string())?;
     Ok(Some(w))
 }
 
@@ -299,19 +316,38 @@ fn drive(
 fn print_summary(label: &str, row: &Row, nrmse: &[(String, f64)], sim: &Simulation) {
     let o = &row.outputs;
     println!("{label}: t = {} s", row.time);
-    println!(
-        "  theta_hat = [{:.6e}, {:.6e}, {:.6e}, {:.6e}]",
-        o.theta[0], o.theta[1], o.theta[2], o.theta[3]
-    );
-    println!(
-        "  sigma0 = {:.6e} N/(m V), sigma1 = {:.6e} N s/m, a0 = {:.6e} V/N, a1 = {:.6e} 1/V",
-        o.sigma0, o.sigma1, o.a0, o.a1
-    );
+    if sim.bank().is_none() {
+        println!(
+            "  theta_hat = [{:.6e}, {:.6e}, {:.6e}, {:.6e}]",
+            o.theta[0], o.theta[1], o.theta[2], o.theta[3]
+        );
+        println!(
+            "  sigma0 = {:.6e} N/(m V), sigma1 = {:.6e} N s/m, a0 = {:.6e} V/N, a1 = {:.6e} 1/V",
+            o.sigma0, o.sigma1, o.a0, o.a1
+        );
+    }
+    if let Some(bank) = sim.bank() {
+        let c = sim.config();
+        let at = |v: f64| bank.recovered(&c.bank, v);
+        let (r0, r1, r2) = (at(0.0), at(1.0), at(2.25));
+        println!(
+            "  observer bank: F_y = {:.1} / {:.1} / {:.1} N and c = {:.1} / {:.1} / {:.1} N s/m \
+             at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
+            r0.yield_force,
+            r1.yield_force,
+            r2.yield_force,
+            r0.post_yield_damping,
+            r1.post_yield_damping,
+            r2.post_yield_damping,
+            r0.stiffness,
+            r0.force_offset
+        );
+    }
     for (what, value) in nrmse {
         println!("  force NRMSE {what}: {:.3} %", 100.0 * value);
     }
     let stats = sim.integrator_stats();
-    let samples = sim.identifier().samples.max(1) as f64;
+    let samples = sim.sample_counts().0.max(1) as f64;
     println!(
         "  plant integrator ({}): {:.2} RHS and {:.2} Jacobian evaluations per sample, {} rejected steps",
         sim.config().method.name(),
@@ -354,8 +390,7 @@ fn run(options: Options) -> Result<(), String> {
             // θ̂ frozen at the end of experiment 1 (model.md §5).
             let (_, exp1) =
                 scenario::run_paper_exp1(config, options.step).map_err(|e| e.to_string())?;
-            let theta = exp1.outputs().theta;
-            let config2 = scenario::paper_exp2_config(config, theta);
+            let config2 = scenario::frozen_config(config, &exp1.outputs());
             let times = scenario::time_grid(scenario::paper_exp2::DURATION, options.step);
             let mut sim = Simulation::new(config2, 0.0, scenario::paper_exp2::inputs(0.0))
                 .map_err(|e| e.to_string())?;
@@ -432,7 +467,7 @@ fn run(options: Options) -> Result<(), String> {
             let last = drive(&mut sim, time, inputs_at, &mut out, &mut progress)?;
             if !quiet {
                 print_summary(path, &last, &window_label(&sim), &sim);
-                let skipped = sim.identifier().skipped_samples;
+                let skipped = sim.sample_counts().1;
                 if skipped > 0 {
                     println!(
                         "  {skipped} samples skipped (non-finite force, or an RLS update \

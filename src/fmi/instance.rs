@@ -7,10 +7,10 @@ use super::description::{
     Variable,
 };
 use super::logging::Logger;
-use crate::model::simulation::INPUT_LIMIT;
+use crate::model::simulation::{ConfigV1, SimulationV1, INPUT_LIMIT};
 use crate::model::{
-    Config, ForceSource, InputDerivatives, Inputs, ParameterError, Simulation, SimulationError,
-    Warnings,
+    Config, ForceSource, IdentifierModel, InputDerivatives, Inputs, ParameterError, Simulation,
+    SimulationError, Warnings,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -251,6 +251,37 @@ pub struct ModelData {
     pub sim: Option<Simulation>,
 }
 
+/// The shape of [`ModelData`] in FMU-state format version 1 (the release before the observer
+/// bank): decoded, it is the same data with the paper's identifier and the bank's defaults.
+#[derive(Deserialize)]
+pub(crate) struct ModelDataV1 {
+    state: State,
+    config: ConfigV1,
+    inputs: Inputs,
+    derivatives: InputDerivatives,
+    der_x: Option<f64>,
+    start_time: f64,
+    stop_time: Option<f64>,
+    master_tolerance: Option<f64>,
+    sim: Option<SimulationV1>,
+}
+
+impl From<ModelDataV1> for ModelData {
+    fn from(d: ModelDataV1) -> Self {
+        ModelData {
+            state: d.state,
+            config: d.config.into(),
+            inputs: d.inputs,
+            derivatives: d.derivatives,
+            der_x: d.der_x,
+            start_time: d.start_time,
+            stop_time: d.stop_time,
+            master_tolerance: d.master_tolerance,
+            sim: d.sim.map(Simulation::from),
+        }
+    }
+}
+
 impl ModelData {
     /// The just-instantiated data: every variable at its start value.
     pub fn new() -> Self {
@@ -281,6 +312,11 @@ impl ModelData {
             (Binding::Identifier(IdentifierVar::Source), Start::Integer(code)) => {
                 if let Some(source) = ForceSource::from_code(code) {
                     self.config.identifier.source = source;
+                }
+            }
+            (Binding::Identifier(IdentifierVar::Model), Start::Integer(code)) => {
+                if let Some(model) = IdentifierModel::from_code(code) {
+                    self.config.identifier_model = model;
                 }
             }
             (Binding::Identifier(IdentifierVar::Enabled), Start::Boolean(b)) => {
@@ -385,8 +421,8 @@ fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
     let id = sim.identifier();
     match v {
         OutputVar::F => sim.force(),
-        OutputVar::FHat => id.f_hat,
-        OutputVar::FError => id.f_error,
+        OutputVar::FHat => sim.f_hat(),
+        OutputVar::FError => sim.f_error(),
         OutputVar::Theta(i) => id.theta[i],
         OutputVar::Sigma0 => id.recovered.sigma0,
         OutputVar::Sigma1 => id.recovered.sigma1,
@@ -396,6 +432,13 @@ fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
         OutputVar::Z => sim.plant_state().z,
         OutputVar::Y => sim.plant_state().y,
         OutputVar::U => sim.plant_state().u,
+        OutputVar::BankTheta(i) => sim.bank_theta().map_or(0.0, |theta| theta[i]),
+        OutputVar::YieldForce => sim.recovered_sliding().yield_force,
+        OutputVar::PostYieldDamping => sim.recovered_sliding().post_yield_damping,
+        OutputVar::StiffnessHat => sim.recovered_sliding().stiffness,
+        OutputVar::ForceOffset => sim.recovered_sliding().force_offset,
+        OutputVar::FHatV0 => sim.inverse_model().f_hat_v0,
+        OutputVar::DFHatDv => sim.inverse_model().df_hat_dv,
     }
 }
 
@@ -415,7 +458,11 @@ pub fn get_real_parameter(config: &Config, v: &Variable) -> Option<f64> {
             IdentifierVar::KappaMin => id.kappa_min,
             IdentifierVar::CovarianceTraceMax => id.covariance_trace_max,
             IdentifierVar::ExcitationMin => id.excitation_min,
-            IdentifierVar::Enabled | IdentifierVar::Source => return None,
+            IdentifierVar::BankRate(i) => config.bank.rates[i],
+            IdentifierVar::BankP0 => config.bank.p0,
+            IdentifierVar::BankCovarianceTraceMax => config.bank.covariance_trace_max,
+            IdentifierVar::BankThetaStart(i) => config.bank.theta_start[i],
+            IdentifierVar::Enabled | IdentifierVar::Source | IdentifierVar::Model => return None,
         },
         Binding::Input(_) | Binding::Output(_) => return None,
     })
@@ -437,7 +484,11 @@ pub fn set_real_parameter(config: &mut Config, v: &Variable, x: f64) -> Option<(
             IdentifierVar::KappaMin => id.kappa_min = x,
             IdentifierVar::CovarianceTraceMax => id.covariance_trace_max = x,
             IdentifierVar::ExcitationMin => id.excitation_min = x,
-            IdentifierVar::Enabled | IdentifierVar::Source => return None,
+            IdentifierVar::BankRate(i) => config.bank.rates[i] = x,
+            IdentifierVar::BankP0 => config.bank.p0 = x,
+            IdentifierVar::BankCovarianceTraceMax => config.bank.covariance_trace_max = x,
+            IdentifierVar::BankThetaStart(i) => config.bank.theta_start[i] = x,
+            IdentifierVar::Enabled | IdentifierVar::Source | IdentifierVar::Model => return None,
         },
         Binding::Input(_) | Binding::Output(_) => return None,
     }
@@ -739,7 +790,10 @@ impl Instance {
                 Binding::Identifier(IdentifierVar::Source) => {
                     self.data.config.identifier.source.code()
                 }
-                _ => unreachable!("the only Integer is identifier_source"),
+                Binding::Identifier(IdentifierVar::Model) => {
+                    self.data.config.identifier_model.code()
+                }
+                _ => unreachable!("the Integers are identifier_source and identifier_model"),
             };
         }
         Ok(())
@@ -920,7 +974,14 @@ impl Instance {
                         ))
                     })?;
                 }
-                _ => unreachable!("the only Integer is identifier_source"),
+                Binding::Identifier(IdentifierVar::Model) => {
+                    config.identifier_model = IdentifierModel::from_code(x).ok_or_else(|| {
+                        Failure::rejected(format!(
+                            "invalid parameter identifier_model = {x}: must be 1 (the paper's LuGre identifier) or 2 (the observer bank)"
+                        ))
+                    })?;
+                }
+                _ => unreachable!("the Integers are identifier_source and identifier_model"),
             }
         }
         self.data.config = config;
@@ -1439,7 +1500,8 @@ mod tests {
     }
 
     /// The dependencies declared in ModelStructure are the true ones: perturbing a known
-    /// changes exactly the unknowns that declare it.
+    /// changes exactly the unknowns that declare it, for one identifier model or the other
+    /// (the declaration covers both).
     #[test]
     fn model_structure_dependencies_are_exact() {
         let outputs_of = |inst: &mut Instance| -> Vec<f64> {
@@ -1454,97 +1516,121 @@ mod tests {
             ("v", 0.8),
             ("F_measured", 3.0),
         ];
-        let nonzero_theta = [
+        let bank_theta_start: Vec<(String, f64)> = (1..=20)
+            .map(|i| (format!("bank_theta_start_{i}"), 10.0 * i as f64 + 3.0))
+            .collect();
+        let nonzero: Vec<(&str, f64)> = [
             ("k1", 500.0),
             ("theta1_start", 2e5),
             ("theta2_start", 3e7),
             ("theta3_start", 1e7),
             ("theta4_start", 4000.0),
-        ];
-        // Initial unknowns: perturb each input and parameter in initialization mode.
-        let init = |perturb: Option<(&str, f64)>| -> Vec<f64> {
+        ]
+        .into_iter()
+        .chain(bank_theta_start.iter().map(|(n, x)| (n.as_str(), *x)))
+        .collect();
+        let n_initial = description::INITIAL_UNKNOWNS.len();
+        let n_outputs = description::OUTPUTS.len();
+        let n = description::VARIABLES.len();
+        let mut observed_initial = vec![vec![false; n]; n_initial];
+        let mut observed_outputs = vec![vec![false; n]; n_outputs];
+        for model in [1, 2] {
+            let configured = |inst: &mut Instance| {
+                for (n, x) in base_inputs.iter().chain(&nonzero) {
+                    inst.set_real(&[vr(n)], &[*x]).unwrap();
+                }
+                inst.set_integer(&[vr("identifier_model")], &[model])
+                    .unwrap();
+            };
+            // Initial unknowns: perturb each input and parameter in initialization mode.
+            let init = |perturb: Option<(&str, f64)>| -> Vec<f64> {
+                let mut inst = instance();
+                configured(&mut inst);
+                inst.enter_initialization_mode().unwrap();
+                if let Some((n, x)) = perturb {
+                    let v = description::by_name(n).unwrap();
+                    match v.ty {
+                        VarType::Real => inst.set_real(&[v.vr], &[x]).unwrap(),
+                        VarType::Integer => inst.set_integer(&[v.vr], &[x as i32]).unwrap(),
+                        VarType::Boolean => inst.set_boolean(&[v.vr], &[x == 0.0]).unwrap(),
+                    }
+                }
+                outputs_of(&mut inst)
+            };
+            let base = init(None);
+            for (p, known) in description::VARIABLES.iter().enumerate() {
+                if known.causality == Causality::Output {
+                    continue;
+                }
+                let current = match known.ty {
+                    VarType::Real => {
+                        let mut inst = instance();
+                        inst.enter_initialization_mode().unwrap();
+                        base_inputs
+                            .iter()
+                            .chain(&nonzero)
+                            .find(|(n, _)| *n == known.name)
+                            .map_or_else(|| get(&mut inst, known.name), |(_, x)| *x)
+                    }
+                    VarType::Integer => 1.0,
+                    VarType::Boolean => 1.0,
+                };
+                let perturbed = match known.ty {
+                    VarType::Integer => 2.0,
+                    _ if known.name == "lambda" => 0.99,
+                    // keeps beta <= gamma
+                    _ if known.name == "gamma" => current * 1.1,
+                    _ if current == 0.0 => 0.01,
+                    _ => current * 0.9,
+                };
+                let changed = init(Some((known.name, perturbed)));
+                for k in 0..n_initial {
+                    observed_initial[k][p] |= changed[k] != base[k];
+                }
+            }
+            // Outputs at a communication point: perturb each input after some steps.
             let mut inst = instance();
-            for (n, x) in base_inputs.iter().chain(&nonzero_theta) {
-                inst.set_real(&[vr(n)], &[*x]).unwrap();
-            }
+            configured(&mut inst);
             inst.enter_initialization_mode().unwrap();
-            if let Some((n, x)) = perturb {
-                let v = description::by_name(n).unwrap();
-                match v.ty {
-                    VarType::Real => inst.set_real(&[v.vr], &[x]).unwrap(),
-                    VarType::Integer => inst.set_integer(&[v.vr], &[x as i32]).unwrap(),
-                    VarType::Boolean => inst.set_boolean(&[v.vr], &[x == 0.0]).unwrap(),
+            inst.exit_initialization_mode().unwrap();
+            for k in 0..50 {
+                inst.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+            }
+            let base = outputs_of(&mut inst);
+            for (p, known) in description::VARIABLES.iter().enumerate() {
+                if known.causality != Causality::Input {
+                    continue;
+                }
+                let mut probe = Instance::new(Logger::silent());
+                probe.data = inst.data.clone();
+                let x = get(&mut probe, known.name);
+                probe.set_real(&[known.vr], &[x * 1.1 + 0.01]).unwrap();
+                let changed = outputs_of(&mut probe);
+                for k in 0..n_outputs {
+                    observed_outputs[k][p] |= changed[k] != base[k];
                 }
             }
-            outputs_of(&mut inst)
-        };
-        let base = init(None);
-        for (p, known) in description::VARIABLES.iter().enumerate() {
-            if known.causality == Causality::Output {
-                continue;
-            }
-            let current = match known.ty {
-                VarType::Real => {
-                    let mut inst = instance();
-                    inst.enter_initialization_mode().unwrap();
-                    base_inputs
-                        .iter()
-                        .chain(&nonzero_theta)
-                        .find(|(n, _)| *n == known.name)
-                        .map_or_else(|| get(&mut inst, known.name), |(_, x)| *x)
+        }
+        for (what, unknowns, observed) in [
+            (
+                "InitialUnknowns",
+                &description::INITIAL_UNKNOWNS[..],
+                &observed_initial,
+            ),
+            ("Outputs", &description::OUTPUTS[..], &observed_outputs),
+        ] {
+            for (u, seen) in unknowns.iter().zip(observed) {
+                for (p, known) in description::VARIABLES.iter().enumerate() {
+                    let declared = u.dependencies.contains(&p);
+                    assert_eq!(
+                        declared,
+                        seen[p],
+                        "{what}: {} vs {} (declared {declared}, observed {})",
+                        description::VARIABLES[u.position].name,
+                        known.name,
+                        seen[p]
+                    );
                 }
-                VarType::Integer => 1.0,
-                VarType::Boolean => 1.0,
-            };
-            let perturbed = match known.ty {
-                VarType::Integer => 2.0,
-                _ if known.name == "lambda" => 0.99,
-                // keeps beta <= gamma
-                _ if known.name == "gamma" => current * 1.1,
-                _ if current == 0.0 => 0.01,
-                _ => current * 0.9,
-            };
-            let changed = init(Some((known.name, perturbed)));
-            for (k, u) in description::INITIAL_UNKNOWNS.iter().enumerate() {
-                let declared = u.dependencies.contains(&p);
-                let differs = changed[k] != base[k];
-                assert_eq!(
-                    declared,
-                    differs,
-                    "InitialUnknowns: {} vs {} (declared {declared}, observed {differs})",
-                    description::VARIABLES[u.position].name,
-                    known.name
-                );
-            }
-        }
-        // Outputs at a communication point: perturb each input after some steps.
-        let mut inst = running();
-        for (n, x) in base_inputs {
-            inst.set_real(&[vr(n)], &[x]).unwrap();
-        }
-        for k in 0..50 {
-            inst.do_step(k as f64 * 1e-3, 1e-3).unwrap();
-        }
-        let base = outputs_of(&mut inst);
-        for (p, known) in description::VARIABLES.iter().enumerate() {
-            if known.causality != Causality::Input {
-                continue;
-            }
-            let mut probe = Instance::new(Logger::silent());
-            probe.data = inst.data.clone();
-            let x = get(&mut probe, known.name);
-            probe.set_real(&[known.vr], &[x * 1.1 + 0.01]).unwrap();
-            let changed = outputs_of(&mut probe);
-            for (k, u) in description::OUTPUTS.iter().enumerate() {
-                let declared = u.dependencies.contains(&p);
-                let differs = changed[k] != base[k];
-                assert_eq!(
-                    declared,
-                    differs,
-                    "Outputs: {} vs {}",
-                    description::VARIABLES[u.position].name,
-                    known.name
-                );
             }
         }
     }

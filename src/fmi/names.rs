@@ -111,6 +111,20 @@ pub enum OutputVar {
     Y,
     /// u.
     U,
+    /// θ̂ of the observer bank, term 0..=19 (model.md §7 order).
+    BankTheta(usize),
+    /// Steady-sliding yield force F_y(v).
+    YieldForce,
+    /// Steady-sliding (post-yield) damping c(v).
+    PostYieldDamping,
+    /// Identified stiffness k.
+    StiffnessHat,
+    /// Identified force offset f0.
+    ForceOffset,
+    /// Inverse model: F̂ at v = 0.
+    FHatV0,
+    /// Inverse model: ∂F̂/∂v.
+    DFHatDv,
 }
 
 /// A field of `mrdamper::model::IdentifierSettings`.
@@ -138,6 +152,16 @@ pub enum IdentifierVar {
     CovarianceTraceMax,
     /// `excitation_min`.
     ExcitationMin,
+    /// `Config::identifier_model` (Integer code 1/2).
+    Model,
+    /// `BankSettings::rates[i]`.
+    BankRate(usize),
+    /// `BankSettings::p0`.
+    BankP0,
+    /// `BankSettings::covariance_trace_max`.
+    BankCovarianceTraceMax,
+    /// `BankSettings::theta_start[i]`.
+    BankThetaStart(usize),
 }
 
 /// What a model variable is bound to in the model.
@@ -222,7 +246,7 @@ const fn fixed(name: &'static str, v: IdentifierVar) -> Known {
 /// Every variable of interface.md with the type, causality and variability the code implements.
 /// A `static`, not a `const`: indexing a `const` array with a run-time index copies the whole
 /// array to the stack first (it was a tenth of fmi2SetReal/fmi2GetReal).
-pub static KNOWN: [Known; 51] = [
+pub static KNOWN: [Known; 104] = [
     input("x", InputVar::X),
     input("xdot", InputVar::Xdot),
     input("v", InputVar::V),
@@ -294,6 +318,67 @@ pub static KNOWN: [Known; 51] = [
         Binding::Tolerance,
     ),
     fixed("excitation_min", IdentifierVar::ExcitationMin),
+    param(
+        "identifier_model",
+        VarType::Integer,
+        Variability::Fixed,
+        Binding::Identifier(IdentifierVar::Model),
+    ),
+    fixed("bank_rate_1", IdentifierVar::BankRate(0)),
+    fixed("bank_rate_2", IdentifierVar::BankRate(1)),
+    fixed("bank_rate_3", IdentifierVar::BankRate(2)),
+    fixed("bank_rate_4", IdentifierVar::BankRate(3)),
+    fixed("bank_P0", IdentifierVar::BankP0),
+    fixed(
+        "bank_covariance_trace_max",
+        IdentifierVar::BankCovarianceTraceMax,
+    ),
+    fixed("bank_theta_start_1", IdentifierVar::BankThetaStart(0)),
+    fixed("bank_theta_start_2", IdentifierVar::BankThetaStart(1)),
+    fixed("bank_theta_start_3", IdentifierVar::BankThetaStart(2)),
+    fixed("bank_theta_start_4", IdentifierVar::BankThetaStart(3)),
+    fixed("bank_theta_start_5", IdentifierVar::BankThetaStart(4)),
+    fixed("bank_theta_start_6", IdentifierVar::BankThetaStart(5)),
+    fixed("bank_theta_start_7", IdentifierVar::BankThetaStart(6)),
+    fixed("bank_theta_start_8", IdentifierVar::BankThetaStart(7)),
+    fixed("bank_theta_start_9", IdentifierVar::BankThetaStart(8)),
+    fixed("bank_theta_start_10", IdentifierVar::BankThetaStart(9)),
+    fixed("bank_theta_start_11", IdentifierVar::BankThetaStart(10)),
+    fixed("bank_theta_start_12", IdentifierVar::BankThetaStart(11)),
+    fixed("bank_theta_start_13", IdentifierVar::BankThetaStart(12)),
+    fixed("bank_theta_start_14", IdentifierVar::BankThetaStart(13)),
+    fixed("bank_theta_start_15", IdentifierVar::BankThetaStart(14)),
+    fixed("bank_theta_start_16", IdentifierVar::BankThetaStart(15)),
+    fixed("bank_theta_start_17", IdentifierVar::BankThetaStart(16)),
+    fixed("bank_theta_start_18", IdentifierVar::BankThetaStart(17)),
+    fixed("bank_theta_start_19", IdentifierVar::BankThetaStart(18)),
+    fixed("bank_theta_start_20", IdentifierVar::BankThetaStart(19)),
+    output("bank_theta_1", OutputVar::BankTheta(0)),
+    output("bank_theta_2", OutputVar::BankTheta(1)),
+    output("bank_theta_3", OutputVar::BankTheta(2)),
+    output("bank_theta_4", OutputVar::BankTheta(3)),
+    output("bank_theta_5", OutputVar::BankTheta(4)),
+    output("bank_theta_6", OutputVar::BankTheta(5)),
+    output("bank_theta_7", OutputVar::BankTheta(6)),
+    output("bank_theta_8", OutputVar::BankTheta(7)),
+    output("bank_theta_9", OutputVar::BankTheta(8)),
+    output("bank_theta_10", OutputVar::BankTheta(9)),
+    output("bank_theta_11", OutputVar::BankTheta(10)),
+    output("bank_theta_12", OutputVar::BankTheta(11)),
+    output("bank_theta_13", OutputVar::BankTheta(12)),
+    output("bank_theta_14", OutputVar::BankTheta(13)),
+    output("bank_theta_15", OutputVar::BankTheta(14)),
+    output("bank_theta_16", OutputVar::BankTheta(15)),
+    output("bank_theta_17", OutputVar::BankTheta(16)),
+    output("bank_theta_18", OutputVar::BankTheta(17)),
+    output("bank_theta_19", OutputVar::BankTheta(18)),
+    output("bank_theta_20", OutputVar::BankTheta(19)),
+    output("yield_force", OutputVar::YieldForce),
+    output("post_yield_damping", OutputVar::PostYieldDamping),
+    output("stiffness_hat", OutputVar::StiffnessHat),
+    output("force_offset", OutputVar::ForceOffset),
+    output("F_hat_v0", OutputVar::FHatV0),
+    output("dF_hat_dv", OutputVar::DFHatDv),
 ];
 
 /// Log category: mode changes, effective settings, FMU-state operations.

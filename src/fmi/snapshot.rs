@@ -17,13 +17,21 @@
 //! consistent ([`ModelData::check_consistent`]). Anything else is an error, never a panic.
 
 use super::description::GUID;
-use super::instance::ModelData;
+use super::instance::{ModelData, ModelDataV1};
 
 /// First bytes of every blob.
 pub const MAGIC: [u8; 8] = *b"MRDSTATE";
 /// Version of the layout and of the payload's encoding; bump it when `ModelData` (or a core
-/// type in it) changes shape.
-pub const FORMAT_VERSION: u32 = 1;
+/// type in it) changes shape, and keep decoding the earlier ones.
+///
+/// - 1: the paper's identifier only.
+/// - 2: the observer bank (model.md §7): `Config` gains the identifier model and the bank's
+///   settings, the run the bank's state and the latest sample's voltage.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The model GUID of the release that wrote format 1 (its model description had no bank
+/// variables): format-1 blobs carry it.
+pub const FORMAT_1_GUID: &str = "{01652e44-c268-4032-b99a-4db0c0dcc28d}";
 
 /// FNV-1a, 64 bit.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -85,19 +93,25 @@ pub fn deserialize(blob: &[u8]) -> Result<ModelData, String> {
         return Err("not a serialized MRDamper FMU state (wrong magic bytes)".into());
     }
     let version = r.u32("format version")?;
-    if version != FORMAT_VERSION {
-        return Err(format!(
-            "serialized FMU state format version {version}, this FMU reads version {FORMAT_VERSION}"
-        ));
-    }
+    let expected_guid = match version {
+        1 => FORMAT_1_GUID,
+        FORMAT_VERSION => GUID,
+        _ => {
+            return Err(format!(
+                "serialized FMU state format version {version}, this FMU reads versions 1 to \
+                 {FORMAT_VERSION}"
+            ))
+        }
+    };
     let guid_len = r.u32("GUID length")? as usize;
-    if guid_len != GUID.len() {
+    if guid_len != expected_guid.len() {
         return Err("the serialized FMU state is of another model (GUID length)".into());
     }
     let guid = r.take(guid_len, "GUID")?;
-    if guid != GUID.as_bytes() {
+    if guid != expected_guid.as_bytes() {
         return Err(format!(
-            "the serialized FMU state is of another model (GUID {}, expected {GUID})",
+            "the serialized FMU state is of another model (GUID {}, expected {expected_guid} \
+             for format version {version})",
             String::from_utf8_lossy(guid)
         ));
     }
@@ -115,8 +129,14 @@ pub fn deserialize(blob: &[u8]) -> Result<ModelData, String> {
     if checksum != fnv1a(&blob[..blob.len() - 8]) {
         return Err("the serialized FMU state is corrupted (checksum mismatch)".into());
     }
-    let (data, rest): (ModelData, &[u8]) = postcard::take_from_bytes(payload)
-        .map_err(|e| format!("the serialized FMU state cannot be decoded: {e}"))?;
+    let cannot = |e: postcard::Error| format!("the serialized FMU state cannot be decoded: {e}");
+    let (data, rest): (ModelData, &[u8]) = if version == 1 {
+        let (data, rest): (ModelDataV1, &[u8]) =
+            postcard::take_from_bytes(payload).map_err(cannot)?;
+        (data.into(), rest)
+    } else {
+        postcard::take_from_bytes(payload).map_err(cannot)?
+    };
     if !rest.is_empty() {
         return Err("the serialized FMU state has trailing bytes in its payload".into());
     }
@@ -180,10 +200,14 @@ mod tests {
             b[n..].copy_from_slice(&c.to_le_bytes());
             b
         };
-        let mut v2 = blob.clone();
-        v2[8] = 2;
-        let e = deserialize(&reseal(v2)).unwrap_err();
+        let mut future = blob.clone();
+        future[8] = FORMAT_VERSION as u8 + 1;
+        let e = deserialize(&reseal(future)).unwrap_err();
         assert!(e.contains("version"), "{e}");
+        // a current payload labelled as format 1 is refused (its GUID is not format 1's)
+        let mut relabelled = blob.clone();
+        relabelled[8] = 1;
+        assert!(deserialize(&reseal(relabelled)).is_err());
         let mut other = blob.clone();
         other[17] = if other[17] == b'0' { b'1' } else { b'0' };
         let e = deserialize(&reseal(other)).unwrap_err();
@@ -294,7 +318,11 @@ mod earlier_releases {
         ] {
             let path = format!("{}/tests/fixtures/{file}", env!("CARGO_MANIFEST_DIR"));
             let blob = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-            assert_eq!(u32::from_le_bytes(blob[8..12].try_into().unwrap()), 1, "{file}");
+            assert_eq!(
+                u32::from_le_bytes(blob[8..12].try_into().unwrap()),
+                1,
+                "{file}"
+            );
             let data = deserialize(&blob).unwrap_or_else(|e| panic!("{file}: {e}"));
             assert_eq!(data, expected, "{file}");
         }

@@ -2,6 +2,7 @@
 //! the nonlinear observer for ẑ (Eq. 12), the regressor Û (Eq. 13), recursive least squares
 //! with a forgetting factor (Eq. 14) and the recovery of the physical parameters (Eq. 17).
 
+use super::bank::{BankRecovered, InverseModel};
 use super::params::{check, ParameterError};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -359,5 +360,32 @@ impl Identifier {
     /// The LuGre force of Eq. (8) for the current θ̂, ẑ and inputs (what F̂ would be now).
     pub fn model_force(&self, xdot: f64, v: f64) -> f64 {
         regressor(self.z_hat, xdot, v).dot(&self.theta)
+    }
+
+    /// The inverse model of Eq. (6) at ẋ and the current ẑ (model.md §7): F̂ is affine in v,
+    /// F̂_0 = −θ̂2·|ẋ|·ẑ + θ̂4·ẋ and ∂F̂/∂v = θ̂1·ẑ − θ̂3·|ẋ|·ẑ, read off the regressor (Eq. 13)
+    /// at v = 0 and v = 1 so that F̂_0 + (∂F̂/∂v)·v is the sample's prediction to rounding.
+    pub fn inverse_model(&self, xdot: f64) -> InverseModel {
+        let u0 = regressor(self.z_hat, xdot, 0.0);
+        let u1 = regressor(self.z_hat, xdot, 1.0);
+        InverseModel {
+            f_hat_v0: u0.dot(&self.theta),
+            df_hat_dv: (u1 - u0).dot(&self.theta),
+        }
+    }
+
+    /// The steady-sliding limits of Eq. (6) with the observer's rate κ(v) (interface.md): with
+    /// ẑ at its fixed point sign(ẋ)/κ, F̂ = θ̂1·v/κ·sign(ẋ) + (θ̂4 − (θ̂2 + θ̂3·v)/κ)·ẋ. The
+    /// yield force is θ̂1·v/κ(v); the slope is θ̂4 − σ̂1 while κ is above κ_min, and uses the
+    /// clamped κ below. No stiffness or offset term: both 0.
+    pub fn sliding_limits(&self, settings: &IdentifierSettings, v: f64) -> BankRecovered {
+        let kappa = self.observer_rate(settings, v);
+        let theta = &self.theta;
+        BankRecovered {
+            yield_force: theta[0] * v / kappa,
+            post_yield_damping: theta[3] - (theta[1] + theta[2] * v) / kappa,
+            stiffness: 0.0,
+            force_offset: 0.0,
+        }
     }
 }

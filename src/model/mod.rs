@@ -4,6 +4,7 @@
 //! Equation numbers are those of Alvarez & Jiménez (2002) as laid out in
 //! `shared/spec/model.md`.
 
+pub mod bank;
 pub mod identifier;
 pub mod integrator;
 pub mod params;
@@ -13,10 +14,11 @@ pub mod rosenbrock;
 pub mod scenario;
 pub mod simulation;
 
+pub use bank::{BankIdentifier, BankRecovered, BankSettings, IdentifierModel, InverseModel};
 pub use identifier::{ForceSource, Identifier, IdentifierSettings, Recovered};
 pub use params::{ParameterError, PlantParameters, Preset};
 pub use plant::PlantState;
 pub use simulation::{
     Config, InputDerivatives, Inputs, Method, Outputs, Simulation, SimulationError, Warnings,
-    DEFAULT_TOLERANCE,
+    DEFAULT_TOLERANCE, OUTPUT_COUNT,
 };

@@ -132,6 +132,15 @@ pub fn paper_exp2_config(config: Config, theta: [f64; 4]) -> Config {
     c
 }
 
+/// The configuration of experiment 2 for either identifier model: `config` with the θ̂ of
+/// `identified` (the outputs at the end of experiment 1: θ̂ of the paper's model and the
+/// bank's) as start values and identification off.
+pub fn frozen_config(config: Config, identified: &Outputs) -> Config {
+    let mut c = paper_exp2_config(config, identified.theta);
+    c.bank.theta_start = identified.bank_theta;
+    c
+}
+
 /// Runs experiment 2 with θ̂ frozen at `theta`.
 pub fn run_paper_exp2(
     config: Config,

@@ -1,6 +1,9 @@
 //! The simulation: plant + identifier advanced by communication steps with the co-simulation
 //! semantics of model.md §4. This is the one code path of the CLI, the Rust API and the FMU.
 
+use super::bank::{
+    BankIdentifier, BankRecovered, BankSettings, IdentifierModel, InverseModel, TERMS,
+};
 use super::identifier::{check_forgetting_factor, ForceSource, Identifier, IdentifierSettings};
 use super::integrator::{Dopri5, IntegrationError, IntegratorStats};
 use super::params::{check, ParameterError, PlantParameters};
@@ -52,12 +55,40 @@ impl InputDerivatives {
 pub struct Config {
     /// Bouc-Wen plant, Eqs. (1)-(3).
     pub plant: PlantParameters,
-    /// LuGre identifier, model.md §3.
+    /// Identifier settings: the paper's LuGre identifier (model.md §3), and what both
+    /// identifier models share (λ, Ts, force source, freezing, dead zone).
     pub identifier: IdentifierSettings,
     /// Relative tolerance of the plant integrator.
     pub tolerance: f64,
     /// The plant integrator.
     pub method: Method,
+    /// Which identified model runs.
+    pub identifier_model: IdentifierModel,
+    /// The observer bank's settings (model.md §7), used when `identifier_model` is the bank.
+    pub bank: BankSettings,
+}
+
+/// The shape of [`Config`] in FMU-state format version 1 (before the observer bank): such
+/// states decode into the paper's identifier with the bank's defaults.
+#[derive(Deserialize)]
+pub(crate) struct ConfigV1 {
+    plant: PlantParameters,
+    identifier: IdentifierSettings,
+    tolerance: f64,
+    method: Method,
+}
+
+impl From<ConfigV1> for Config {
+    fn from(c: ConfigV1) -> Self {
+        Config {
+            plant: c.plant,
+            identifier: c.identifier,
+            tolerance: c.tolerance,
+            method: c.method,
+            identifier_model: IdentifierModel::Paper,
+            bank: BankSettings::default(),
+        }
+    }
 }
 
 /// Error-controlled integrators for the plant (both honour the tolerance of model.md §4).
@@ -95,6 +126,8 @@ impl Default for Config {
             identifier: IdentifierSettings::default(),
             tolerance: DEFAULT_TOLERANCE,
             method: Method::default(),
+            identifier_model: IdentifierModel::default(),
+            bank: BankSettings::default(),
         }
     }
 }
@@ -104,6 +137,7 @@ impl Config {
     pub fn validate(&self) -> Result<(), ParameterError> {
         self.plant.validate()?;
         self.identifier.validate()?;
+        self.bank.validate()?;
         check("tolerance", self.tolerance, "in [1e-14, 1e-2]", |v| {
             (1e-14..=1e-2).contains(&v)
         })
@@ -111,7 +145,7 @@ impl Config {
 }
 
 /// All outputs of interface.md at the current time.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outputs {
     /// F, N: plant force, Eq. (1c), with the current inputs.
     pub f: f64,
@@ -137,6 +171,135 @@ pub struct Outputs {
     pub y: f64,
     /// u, V.
     pub u: f64,
+    /// The bank's θ̂ in physical units, model.md §7 order (0 for the paper's model).
+    pub bank_theta: [f64; TERMS],
+    /// Steady-sliding yield force at the latest sample's v, N.
+    pub yield_force: f64,
+    /// Steady-sliding (post-yield) damping at the latest sample's v, N·s/m.
+    pub post_yield_damping: f64,
+    /// Identified stiffness k, N/m (0 for the paper's model).
+    pub stiffness_hat: f64,
+    /// Identified force offset f0, N (0 for the paper's model).
+    pub force_offset: f64,
+    /// F̂ at v = 0 for the current inputs and observer state(s), N.
+    pub f_hat_v0: f64,
+    /// ∂F̂/∂v at the same point, N/V.
+    pub df_hat_dv: f64,
+}
+
+/// Number of outputs of interface.md.
+pub const OUTPUT_COUNT: usize = 15 + TERMS + 6;
+
+impl Outputs {
+    /// The interface names of the outputs, in the order of [`Outputs::values`] (the order of
+    /// the model description).
+    pub const NAMES: [&'static str; OUTPUT_COUNT] = [
+        "F",
+        "F_hat",
+        "F_error",
+        "theta1",
+        "theta2",
+        "theta3",
+        "theta4",
+        "sigma0",
+        "sigma1",
+        "a0",
+        "a1",
+        "z_hat",
+        "z",
+        "y",
+        "u",
+        "bank_theta_1",
+        "bank_theta_2",
+        "bank_theta_3",
+        "bank_theta_4",
+        "bank_theta_5",
+        "bank_theta_6",
+        "bank_theta_7",
+        "bank_theta_8",
+        "bank_theta_9",
+        "bank_theta_10",
+        "bank_theta_11",
+        "bank_theta_12",
+        "bank_theta_13",
+        "bank_theta_14",
+        "bank_theta_15",
+        "bank_theta_16",
+        "bank_theta_17",
+        "bank_theta_18",
+        "bank_theta_19",
+        "bank_theta_20",
+        "yield_force",
+        "post_yield_damping",
+        "stiffness_hat",
+        "force_offset",
+        "F_hat_v0",
+        "dF_hat_dv",
+    ];
+
+    /// Every output, in the order of [`Outputs::NAMES`].
+    pub fn values(&self) -> [f64; OUTPUT_COUNT] {
+        let mut v = [0.0; OUTPUT_COUNT];
+        v[..15].copy_from_slice(&[
+            self.f,
+            self.f_hat,
+            self.f_error,
+            self.theta[0],
+            self.theta[1],
+            self.theta[2],
+            self.theta[3],
+            self.sigma0,
+            self.sigma1,
+            self.a0,
+            self.a1,
+            self.z_hat,
+            self.z,
+            self.y,
+            self.u,
+        ]);
+        v[15..15 + TERMS].copy_from_slice(&self.bank_theta);
+        v[15 + TERMS..].copy_from_slice(&[
+            self.yield_force,
+            self.post_yield_damping,
+            self.stiffness_hat,
+            self.force_offset,
+            self.f_hat_v0,
+            self.df_hat_dv,
+        ]);
+        v
+    }
+
+    /// The output with this interface name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let k = Self::NAMES.iter().position(|n| *n == name)?;
+        Some(self.values()[k])
+    }
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs {
+            f: 0.0,
+            f_hat: 0.0,
+            f_error: 0.0,
+            theta: [0.0; 4],
+            sigma0: 0.0,
+            sigma1: 0.0,
+            a0: 0.0,
+            a1: 0.0,
+            z_hat: 0.0,
+            z: 0.0,
+            y: 0.0,
+            u: 0.0,
+            bank_theta: [0.0; TERMS],
+            yield_force: 0.0,
+            post_yield_damping: 0.0,
+            stiffness_hat: 0.0,
+            force_offset: 0.0,
+            f_hat_v0: 0.0,
+            df_hat_dv: 0.0,
+        }
+    }
 }
 
 /// Why a call into the simulation was refused. The state is unchanged after an error.
@@ -294,6 +457,54 @@ pub struct Simulation {
     warnings: Warnings,
     negative_voltage_reported: bool,
     error_window: Option<ErrorWindow>,
+    /// The observer bank's state, present exactly when the configuration selects it.
+    bank: Option<BankIdentifier>,
+    /// The (non-negative) voltage of the latest identifier sample, `None` before the first.
+    sample_voltage: Option<f64>,
+}
+
+/// The shape of [`Simulation`] in FMU-state format version 1 (before the observer bank).
+#[derive(Deserialize)]
+pub(crate) struct SimulationV1 {
+    config: ConfigV1,
+    t_start: f64,
+    time: f64,
+    inputs: Inputs,
+    derivatives: InputDerivatives,
+    plant: PlantState,
+    identifier: Identifier,
+    next_sample: u64,
+    integrator: PlantIntegrator,
+    stats: IntegratorStats,
+    warnings: Warnings,
+    negative_voltage_reported: bool,
+    error_window: Option<ErrorWindow>,
+}
+
+impl From<SimulationV1> for Simulation {
+    fn from(s: SimulationV1) -> Self {
+        // Format 1 did not keep the latest sample's voltage: it is that of the sample before
+        // the current time, with the inputs of this step's start (exact when the
+        // communication points are sample instants, as they are with the default step).
+        let sample_voltage = (s.next_sample > 0).then(|| s.inputs.v.max(0.0));
+        Simulation {
+            config: s.config.into(),
+            t_start: s.t_start,
+            time: s.time,
+            inputs: s.inputs,
+            derivatives: s.derivatives,
+            plant: s.plant,
+            identifier: s.identifier,
+            next_sample: s.next_sample,
+            integrator: s.integrator,
+            stats: s.stats,
+            warnings: s.warnings,
+            negative_voltage_reported: s.negative_voltage_reported,
+            error_window: s.error_window,
+            bank: None,
+            sample_voltage,
+        }
+    }
 }
 
 /// The configured method with its step-size memory.
@@ -375,6 +586,9 @@ impl Simulation {
             warnings: Warnings::default(),
             negative_voltage_reported: false,
             error_window: None,
+            bank: (config.identifier_model == IdentifierModel::Bank)
+                .then(|| BankIdentifier::new(&config.bank)),
+            sample_voltage: None,
         };
         sim.set_inputs(inputs)?;
         sim.plant = PlantState::initial(inputs.x);
@@ -401,9 +615,81 @@ impl Simulation {
         self.plant
     }
 
-    /// Identifier state (θ̂, P, ẑ, …).
+    /// The paper identifier's state (θ̂, P, ẑ, …); at its start values when the bank runs.
     pub fn identifier(&self) -> &Identifier {
         &self.identifier
+    }
+
+    /// The observer bank's state, when the configuration selects it (model.md §7).
+    pub fn bank(&self) -> Option<&BankIdentifier> {
+        self.bank.as_ref()
+    }
+
+    /// F̂ of the running identifier at the latest sample (a-priori prediction), N.
+    #[inline]
+    pub fn f_hat(&self) -> f64 {
+        self.bank
+            .as_ref()
+            .map_or(self.identifier.f_hat, |b| b.f_hat)
+    }
+
+    /// Target minus F̂ of the running identifier at the latest sample, N.
+    #[inline]
+    pub fn f_error(&self) -> f64 {
+        self.bank
+            .as_ref()
+            .map_or(self.identifier.f_error, |b| b.f_error)
+    }
+
+    /// The running identifier's samples: (processed, skipped, in the dead zone).
+    pub fn sample_counts(&self) -> (u64, u64, u64) {
+        match &self.bank {
+            Some(b) => (b.samples, b.skipped_samples, b.dead_zone_samples),
+            None => {
+                let id = &self.identifier;
+                (id.samples, id.skipped_samples, id.dead_zone_samples)
+            }
+        }
+    }
+
+    /// The bank's θ̂ in physical units (model.md §7 order; θ̂(0) before the first sample),
+    /// `None` with the paper's identifier.
+    pub fn bank_theta(&self) -> Option<[f64; TERMS]> {
+        let bank = self.bank.as_ref()?;
+        Some(if bank.samples == 0 {
+            self.config.bank.theta_start
+        } else {
+            bank.theta(&self.config.bank)
+        })
+    }
+
+    /// The voltage of the latest identifier sample (non-negative), `None` before the first.
+    pub fn sample_voltage(&self) -> Option<f64> {
+        self.sample_voltage
+    }
+
+    /// The inverse model at the current inputs x, ẋ, the observer state(s) at the current
+    /// time and the latest θ̂ (model.md §7): F̂(v) = F̂_0 + (∂F̂/∂v)·v is the prediction the
+    /// next sample makes when it falls at the current time.
+    #[inline]
+    pub fn inverse_model(&self) -> InverseModel {
+        let i = &self.inputs;
+        match &self.bank {
+            Some(b) => b.inverse_model(&self.config.bank, i.x, i.xdot),
+            None => self.identifier.inverse_model(i.xdot),
+        }
+    }
+
+    /// Steady-sliding yield force, post-yield damping, stiffness and offset of the running
+    /// identifier's model at the latest sample's voltage (all 0 before the first sample).
+    pub fn recovered_sliding(&self) -> BankRecovered {
+        let Some(v) = self.sample_voltage else {
+            return BankRecovered::default();
+        };
+        match &self.bank {
+            Some(b) => b.recovered(&self.config.bank, v),
+            None => self.identifier.sliding_limits(&self.config.identifier, v),
+        }
     }
 
     /// Work done by the plant integrator so far.
@@ -530,6 +816,21 @@ impl Simulation {
         if !(next >= self.time - slack && next < self.time + ts + slack) {
             return bad("the next identifier sample is not the first at or after the time");
         }
+        let bank_selected = self.config.identifier_model == IdentifierModel::Bank;
+        match &self.bank {
+            Some(bank) if bank_selected && !bank.is_consistent() => {
+                return bad("the observer bank's state is not finite or its covariance not symmetric with a positive diagonal")
+            }
+            Some(_) if bank_selected => {}
+            None if !bank_selected => {}
+            _ => return bad("the observer bank's state does not match identifier_model"),
+        }
+        if !self
+            .sample_voltage
+            .map_or(true, |v| v.is_finite() && v >= 0.0)
+        {
+            return bad("the latest sample's voltage");
+        }
         let p = &self.plant;
         let id = &self.identifier;
         let finite = [p.y, p.z, p.u, id.z_hat, id.f_hat, id.f_error]
@@ -571,10 +872,12 @@ impl Simulation {
     pub fn outputs(&self) -> Outputs {
         let id = &self.identifier;
         let r = &id.recovered;
+        let sliding = self.recovered_sliding();
+        let inverse = self.inverse_model();
         Outputs {
             f: self.force(),
-            f_hat: id.f_hat,
-            f_error: id.f_error,
+            f_hat: self.f_hat(),
+            f_error: self.f_error(),
             theta: [id.theta[0], id.theta[1], id.theta[2], id.theta[3]],
             sigma0: r.sigma0,
             sigma1: r.sigma1,
@@ -584,6 +887,13 @@ impl Simulation {
             z: self.plant.z,
             y: self.plant.y,
             u: self.plant.u,
+            bank_theta: self.bank_theta().unwrap_or([0.0; TERMS]),
+            yield_force: sliding.yield_force,
+            post_yield_damping: sliding.post_yield_damping,
+            stiffness_hat: sliding.stiffness,
+            force_offset: sliding.force_offset,
+            f_hat_v0: inverse.f_hat_v0,
+            df_hat_dv: inverse.df_hat_dv,
         }
     }
 
@@ -673,13 +983,26 @@ impl Simulation {
             ForceSource::Plant => self.config.plant.force(&self.plant, inputs.x, inputs.xdot),
             ForceSource::Measured => inputs.f_measured,
         };
-        let skipped_before = self.identifier.skipped_samples;
-        self.identifier
-            .sample(&self.config.identifier, inputs.xdot, v, target);
-        self.warnings.skipped_samples += self.identifier.skipped_samples - skipped_before;
+        self.sample_voltage = Some(v);
+        let error = match &mut self.bank {
+            None => {
+                let skipped_before = self.identifier.skipped_samples;
+                self.identifier
+                    .sample(&self.config.identifier, inputs.xdot, v, target);
+                self.warnings.skipped_samples += self.identifier.skipped_samples - skipped_before;
+                self.identifier.f_error
+            }
+            Some(bank) => {
+                let skipped_before = bank.skipped_samples;
+                let c = &self.config;
+                bank.sample(&c.identifier, &c.bank, inputs.x, inputs.xdot, v, target);
+                self.warnings.skipped_samples += bank.skipped_samples - skipped_before;
+                bank.f_error
+            }
+        };
         if let Some(w) = &mut self.error_window {
             if t_sample >= w.from && t_sample <= w.to && target.is_finite() {
-                w.sum_squared_error += self.identifier.f_error * self.identifier.f_error;
+                w.sum_squared_error += error * error;
                 w.sum_squared_target += target * target;
                 w.count += 1;
             }
@@ -717,7 +1040,7 @@ impl Simulation {
         };
         let stats = &mut self.stats;
         let method = self.config.method;
-        if self.derivatives.is_zero() {
+        if self.bank.is_some() || self.derivatives.is_zero() {
             let mut state = [self.plant.y, self.plant.z, self.plant.u];
             self.integrator
                 .integrate(
@@ -730,12 +1053,25 @@ impl Simulation {
                 )
                 .map_err(SimulationError::Integration)?;
             [self.plant.y, self.plant.z] = [state[0], state[1]];
-            self.identifier.advance_observer_held(
-                &self.config.identifier,
-                start.xdot,
-                ramp.v0,
-                duration,
-            );
+            match &mut self.bank {
+                None => self.identifier.advance_observer_held(
+                    &self.config.identifier,
+                    start.xdot,
+                    ramp.v0,
+                    duration,
+                ),
+                // The bank's rates are fixed: its observers have an exact solution for any
+                // motion and are not integrated with the plant.
+                Some(bank) if self.derivatives.xdot == 0.0 => {
+                    bank.advance_held(&self.config.bank, start.xdot, duration)
+                }
+                Some(bank) => bank.advance_ramp(
+                    &self.config.bank,
+                    start.xdot,
+                    self.derivatives.xdot,
+                    duration,
+                ),
+            }
         } else {
             // With input derivatives the observer's coefficients vary within the segment:
             // integrate ẑ with the plant, under the same error control.

@@ -1,0 +1,562 @@
+//! The observer-bank identifier (model.md §7, beyond the paper): four LuGre-type observers with
+//! fixed rates, a 20-term regressor that is linear in θ, and recursive least squares with a
+//! forgetting factor on fixed-scaled quantities.
+//!
+//! The paper's identifier (§2-3) recovers its observer rate from θ̂, which makes it bimodal
+//! and sensitive to the assumed σ2, and Eq. (5) has no yield force at 0 V and no spring or
+//! offset. Here no estimate feeds back into an observer: each ẑ_j is a fixed filter of the
+//! motion, so the regressor is known exactly and RLS solves a linear problem. The
+//! physically meaningful quantities are the recovered yield force, post-yield damping,
+//! stiffness and offset ([`BankRecovered`]), and the inverse model ([`InverseModel`]).
+//!
+//! Everything is on the stack (static nalgebra matrices): a sample allocates nothing.
+
+use super::identifier::IdentifierSettings;
+use super::params::{check, ParameterError};
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+/// Number of observers J.
+pub const OBSERVERS: usize = 4;
+/// Regressor terms: four per observer, then ẋ, ẋ·v, x, 1.
+pub const TERMS: usize = 4 * OBSERVERS + 4;
+
+/// θ and regressor vectors of the bank.
+pub type BankVector = SVector<f64, TERMS>;
+/// The bank's RLS covariance (on the scaled θ).
+pub type BankMatrix = SMatrix<f64, TERMS, TERMS>;
+
+/// Position of ẋ in the regressor (after the observers' terms).
+pub const TERM_XDOT: usize = 4 * OBSERVERS;
+/// Position of ẋ·v.
+pub const TERM_XDOT_V: usize = TERM_XDOT + 1;
+/// Position of x.
+pub const TERM_X: usize = TERM_XDOT + 2;
+/// Position of the constant 1.
+pub const TERM_ONE: usize = TERM_XDOT + 3;
+
+/// Scaling references of model.md §7: fixed a priori, the same for every experiment and
+/// parameter set. Unscaled, the regressor's condition number is ~1e14.
+pub mod reference {
+    /// x_ref, m.
+    pub const X: f64 = 0.01;
+    /// ẋ_ref, m/s.
+    pub const XDOT: f64 = 0.2;
+    /// v_ref, V.
+    pub const V: f64 = 1.0;
+    /// F_ref, N.
+    pub const F: f64 = 1000.0;
+}
+
+/// Which identified model runs (FMU `identifier_model`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum IdentifierModel {
+    /// The paper's LuGre identifier, model.md §2-3 (code 1, the default).
+    #[default]
+    Paper,
+    /// The observer bank, model.md §7 (code 2).
+    Bank,
+}
+
+impl IdentifierModel {
+    /// Both models, in the order of their codes.
+    pub const ALL: [IdentifierModel; 2] = [IdentifierModel::Paper, IdentifierModel::Bank];
+
+    /// The FMU's integer code (1 = paper, 2 = bank).
+    pub fn code(self) -> i32 {
+        match self {
+            IdentifierModel::Paper => 1,
+            IdentifierModel::Bank => 2,
+        }
+    }
+
+    /// The model for an FMU integer code.
+    pub fn from_code(code: i32) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.code() == code)
+    }
+
+    /// The name used by the CLI and the Python helpers (`paper`, `bank`).
+    pub fn name(self) -> &'static str {
+        match self {
+            IdentifierModel::Paper => "paper",
+            IdentifierModel::Bank => "bank",
+        }
+    }
+
+    /// The model with this name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+/// Settings of the bank (model.md §7 defaults). λ, Ts, the force source, freezing and the
+/// dead zone are shared with the paper's identifier ([`IdentifierSettings`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BankSettings {
+    /// κ_j, 1/m: the fixed rates of the observers.
+    pub rates: [f64; OBSERVERS],
+    /// P(0) = `p0`·I on the scaled θ.
+    pub p0: f64,
+    /// Bound on trace(P) on the scaled θ.
+    pub covariance_trace_max: f64,
+    /// θ̂(0) in physical units, model.md §7 order (e.g. a model identified before, frozen).
+    pub theta_start: [f64; TERMS],
+}
+
+impl Default for BankSettings {
+    fn default() -> Self {
+        BankSettings {
+            rates: [3000.0, 10000.0, 30000.0, 100000.0],
+            p0: 100.0,
+            covariance_trace_max: 1e6,
+            theta_start: [0.0; TERMS],
+        }
+    }
+}
+
+/// FMU names of θ̂(0).
+pub const THETA_START_NAMES: [&str; TERMS] = [
+    "bank_theta_start_1",
+    "bank_theta_start_2",
+    "bank_theta_start_3",
+    "bank_theta_start_4",
+    "bank_theta_start_5",
+    "bank_theta_start_6",
+    "bank_theta_start_7",
+    "bank_theta_start_8",
+    "bank_theta_start_9",
+    "bank_theta_start_10",
+    "bank_theta_start_11",
+    "bank_theta_start_12",
+    "bank_theta_start_13",
+    "bank_theta_start_14",
+    "bank_theta_start_15",
+    "bank_theta_start_16",
+    "bank_theta_start_17",
+    "bank_theta_start_18",
+    "bank_theta_start_19",
+    "bank_theta_start_20",
+];
+
+/// FMU names of the rates.
+pub const RATE_NAMES: [&str; OBSERVERS] =
+    ["bank_rate_1", "bank_rate_2", "bank_rate_3", "bank_rate_4"];
+
+impl BankSettings {
+    /// Rejects values outside the ranges of interface.md, naming the parameter.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        for (name, &rate) in RATE_NAMES.iter().zip(&self.rates) {
+            check(name, rate, "> 0", |v| v > 0.0)?;
+        }
+        check("bank_P0", self.p0, "> 0", |v| v > 0.0)?;
+        check(
+            "bank_covariance_trace_max",
+            self.covariance_trace_max,
+            "> 0",
+            |v| v > 0.0,
+        )?;
+        for (name, &theta) in THETA_START_NAMES.iter().zip(&self.theta_start) {
+            check(name, theta, "a finite number", |_| true)?;
+        }
+        Ok(())
+    }
+
+    /// s_i of model.md §7: the product of the references of each term's factors, with
+    /// z_ref,j = 1/κ_j. The physical θ_i = θs_i·F_ref/s_i.
+    pub fn scales(&self) -> [f64; TERMS] {
+        use reference::{V, XDOT};
+        let mut s = [0.0; TERMS];
+        for (j, &rate) in self.rates.iter().enumerate() {
+            let z_ref = 1.0 / rate;
+            s[4 * j..4 * j + 4].copy_from_slice(&[
+                z_ref,
+                z_ref * V,
+                XDOT * z_ref,
+                XDOT * V * z_ref,
+            ]);
+        }
+        s[TERM_XDOT..].copy_from_slice(&[XDOT, XDOT * V, reference::X, 1.0]);
+        s
+    }
+}
+
+/// The quantities of the bank that carry physical meaning (model.md §7), at a voltage v.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BankRecovered {
+    /// F_y(v) = Σ_j (θ_zj + θ_zvj·v)/κ_j, N: the force of steady sliding at vanishing speed.
+    pub yield_force: f64,
+    /// c(v) = θ_xd + θ_xdv·v − Σ_j (θ_azj + θ_azvj·v)/κ_j, N·s/m: the slope of steady sliding.
+    pub post_yield_damping: f64,
+    /// k = θ_x, N/m.
+    pub stiffness: f64,
+    /// f0 = θ_1, N.
+    pub force_offset: f64,
+}
+
+/// The identified force is affine in v at fixed x, ẋ and observer states (model.md §7):
+/// F̂(v) = `f_hat_v0` + `df_hat_dv`·v. A semi-active controller inverts it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InverseModel {
+    /// F̂ at v = 0, N.
+    pub f_hat_v0: f64,
+    /// ∂F̂/∂v, N/V.
+    pub df_hat_dv: f64,
+}
+
+/// State of the bank: observers, scaled estimate and covariance, the latest sample's outputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BankIdentifier {
+    /// ẑ_j, m.
+    pub z_hat: [f64; OBSERVERS],
+    /// θs = θ·s/F_ref, the estimate RLS works on.
+    pub theta_scaled: BankVector,
+    /// P on θs: symmetric (exactly) with a positive diagonal.
+    pub covariance: BankMatrix,
+    /// F̂ at the latest sample (a-priori prediction), N.
+    pub f_hat: f64,
+    /// Target minus F̂ at the latest sample, N.
+    pub f_error: f64,
+    /// Samples processed so far.
+    pub samples: u64,
+    /// Samples skipped: a non-finite target (dropout) or an update that was not representable.
+    pub skipped_samples: u64,
+    /// Samples that left θ̂ and P untouched because of the dead zone.
+    pub dead_zone_samples: u64,
+}
+
+/// Bits of an f64's exponent: all set for ±∞ and NaN.
+const EXPONENT_BITS: u64 = 0x7ff0_0000_0000_0000;
+
+impl BankIdentifier {
+    /// The state at `t_start`: ẑ_j = 0, θ̂ = θ̂(0), P = P0·I.
+    pub fn new(settings: &BankSettings) -> Self {
+        let s = settings.scales();
+        BankIdentifier {
+            z_hat: [0.0; OBSERVERS],
+            theta_scaled: BankVector::from_fn(|i, _| settings.theta_start[i] * s[i] / reference::F),
+            covariance: BankMatrix::from_diagonal_element(settings.p0),
+            f_hat: 0.0,
+            f_error: 0.0,
+            samples: 0,
+            skipped_samples: 0,
+            dead_zone_samples: 0,
+        }
+    }
+
+    /// The scaled regressor u = U/s of model.md §7, U = [ẑ_j, ẑ_j·v, −|ẋ|·ẑ_j, −|ẋ|·ẑ_j·v
+    /// (j = 1..4), ẋ, ẋ·v, x, 1] (the minus signs live in U, as in Eq. 13). ẑ_j/z_ref,j =
+    /// κ_j·ẑ_j is in [−1, 1].
+    #[inline]
+    pub fn regressor(&self, settings: &BankSettings, x: f64, xdot: f64, v: f64) -> BankVector {
+        let vs = v / reference::V;
+        let speed = xdot.abs() / reference::XDOT;
+        let mut u = BankVector::zeros();
+        for j in 0..OBSERVERS {
+            let w = self.z_hat[j] * settings.rates[j];
+            let aw = -speed * w;
+            u[4 * j] = w;
+            u[4 * j + 1] = w * vs;
+            u[4 * j + 2] = aw;
+            u[4 * j + 3] = aw * vs;
+        }
+        let velocity = xdot / reference::XDOT;
+        u[TERM_XDOT] = velocity;
+        u[TERM_XDOT_V] = velocity * vs;
+        u[TERM_X] = x / reference::X;
+        u[TERM_ONE] = 1.0;
+        u
+    }
+
+    /// One sample (the order of model.md §3, on the scaled quantities of §7): u from ẑ_j(t_k)
+    /// and the inputs at t_k, the a-priori F̂ = F_ref·uᵀθs(k−1), then the RLS update with
+    /// forgetting and the trace cap. A non-finite target is skipped (counted), never fed
+    /// into P. `v` is the voltage as the regressor uses it (non-negative).
+    pub fn sample(
+        &mut self,
+        shared: &IdentifierSettings,
+        settings: &BankSettings,
+        x: f64,
+        xdot: f64,
+        v: f64,
+        target: f64,
+    ) {
+        let u = self.regressor(settings, x, xdot, v);
+        let prediction = u.dot(&self.theta_scaled);
+        self.f_hat = reference::F * prediction;
+        self.samples += 1;
+        if !target.is_finite() {
+            self.skipped_samples += 1;
+            self.f_error = 0.0;
+            return;
+        }
+        self.f_error = target - self.f_hat;
+        if !shared.enabled {
+            return;
+        }
+        // Dead zone (§3's, carried over). There Ûᵀ·P0·Û is the prior variance, in N², of the
+        // force the regressor can explain, and a sample below `excitation_min` (1 N²) carries
+        // no information. Here the constant and x terms never vanish, so the measure is taken
+        // over the terms that do without motion (those with a factor ẋ): at rest the force
+        // is static, its split between offset, spring and stored hysteretic force is not
+        // identifiable, and updating would only wind P up in the other directions. With the
+        // defaults this skips |ẋ| below ~2e-5 m/s only.
+        let motion: f64 = (0..OBSERVERS)
+            .map(|j| u[4 * j + 2] * u[4 * j + 2] + u[4 * j + 3] * u[4 * j + 3])
+            .sum::<f64>()
+            + u[TERM_XDOT] * u[TERM_XDOT]
+            + u[TERM_XDOT_V] * u[TERM_XDOT_V];
+        let excitation = reference::F * reference::F * settings.p0 * motion;
+        if excitation < shared.excitation_min {
+            self.dead_zone_samples += 1;
+            return;
+        }
+        let lambda = shared.forgetting_factor;
+        let error = target / reference::F - prediction;
+        // L = P·u / (λ + uᵀ·P·u); θs += L·e
+        let pu = self.covariance * u;
+        let denominator = lambda + u.dot(&pu);
+        let gain = pu / denominator;
+        let theta = self.theta_scaled + gain * error;
+        // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as
+        // (P_ij − (q_i·q_j)/d)/λ: q_i·q_j = q_j·q_i exactly, so P stays exactly symmetric
+        // while every column is computed the same (vectorizable) way.
+        let inverse_denominator = 1.0 / denominator;
+        let inverse_lambda = 1.0 / lambda;
+        let mut p = self.covariance;
+        let q = pu.as_slice();
+        let mut non_finite = false;
+        for (j, column) in p.as_mut_slice().chunks_exact_mut(TERMS).enumerate() {
+            let qj = q[j];
+            for (pij, &qi) in column.iter_mut().zip(q) {
+                let value = (*pij - qi * qj * inverse_denominator) * inverse_lambda;
+                non_finite |= value.to_bits() & EXPONENT_BITS == EXPONENT_BITS;
+                *pij = value;
+            }
+        }
+        // Trace cap (model.md §7): without excitation P grows as λ^(−k).
+        let trace = p.trace();
+        if trace > settings.covariance_trace_max {
+            p *= settings.covariance_trace_max / trace;
+        }
+        // Kept only if representable: θ̂ and P finite, P's diagonal positive (rounding or a
+        // tiny cap can break the latter); otherwise the last good P stays.
+        let representable = !non_finite
+            && theta.iter().all(|v| v.is_finite())
+            && (0..TERMS).all(|i| p[(i, i)] > 0.0);
+        if representable {
+            self.theta_scaled = theta;
+            self.covariance = p;
+        } else {
+            self.skipped_samples += 1;
+        }
+    }
+
+    /// Advances every ẑ_j over `h` seconds with ẋ held: the exact step of model.md §3 with the
+    /// fixed rate κ_j, ẑ⁺ = ẑ·e^(−c) + ẋ·h·(1 − e^(−c))/c, c = κ_j·|ẋ|·h.
+    #[inline]
+    pub fn advance_held(&mut self, settings: &BankSettings, xdot: f64, h: f64) {
+        let speed_h = xdot.abs() * h;
+        let travel = xdot * h;
+        for (z, &rate) in self.z_hat.iter_mut().zip(&settings.rates) {
+            *z = exact_step(*z, rate * speed_h, travel);
+        }
+    }
+
+    /// Advances every ẑ_j over `h` seconds with ẋ(τ) = ẋ0 + ẍ·τ (input derivatives set).
+    /// With a fixed rate the observer is rate-independent: where ẋ keeps its sign,
+    /// dẑ/dx = 1 − κ·sign(ẋ)·ẑ, so the exact solution depends only on the travel
+    /// Δx = ∫ẋ dτ: ẑ⁺ = ẑ·e^(−c) + Δx·(1 − e^(−c))/c, c = κ·|Δx| (the held step is the case
+    /// Δx = ẋ·h). Where ẋ changes sign inside the step the two pieces are taken in turn.
+    pub fn advance_ramp(&mut self, settings: &BankSettings, xdot0: f64, xddot: f64, h: f64) {
+        let mut advance = |xdot_start: f64, duration: f64| {
+            // ∫ẋ over the piece, exact for linear ẋ: the mean of its ends times its length.
+            let travel = (xdot_start + 0.5 * xddot * duration) * duration;
+            for (z, &rate) in self.z_hat.iter_mut().zip(&settings.rates) {
+                *z = exact_step(*z, rate * travel.abs(), travel);
+            }
+        };
+        let reversal = -xdot0 / xddot;
+        if xddot != 0.0 && reversal > 0.0 && reversal < h {
+            advance(xdot0, reversal);
+            advance(0.0, h - reversal);
+        } else {
+            advance(xdot0, h);
+        }
+    }
+
+    /// θ̂ in physical units, θ_i = θs_i·F_ref/s_i, in the order of model.md §7
+    /// (FMU `bank_theta_1..20`).
+    pub fn theta(&self, settings: &BankSettings) -> [f64; TERMS] {
+        let s = settings.scales();
+        std::array::from_fn(|i| self.theta_scaled[i] * reference::F / s[i])
+    }
+
+    /// The recovered quantities of model.md §7 at the voltage v.
+    pub fn recovered(&self, settings: &BankSettings, v: f64) -> BankRecovered {
+        let theta = self.theta(settings);
+        let mut yield_force = 0.0;
+        let mut hysteretic_damping = 0.0;
+        for (j, &rate) in settings.rates.iter().enumerate() {
+            let t = &theta[4 * j..4 * j + 4];
+            yield_force += (t[0] + t[1] * v) / rate;
+            hysteretic_damping += (t[2] + t[3] * v) / rate;
+        }
+        BankRecovered {
+            yield_force,
+            post_yield_damping: theta[TERM_XDOT] + theta[TERM_XDOT_V] * v - hysteretic_damping,
+            stiffness: theta[TERM_X],
+            force_offset: theta[TERM_ONE],
+        }
+    }
+
+    /// The inverse model at x, ẋ and the current observer states: the terms of F̂ = Uᵀθ
+    /// without v, and the coefficient of v.
+    pub fn inverse_model(&self, settings: &BankSettings, x: f64, xdot: f64) -> InverseModel {
+        let u0 = self.regressor(settings, x, xdot, 0.0);
+        let u1 = self.regressor(settings, x, xdot, reference::V);
+        // u(v) = u0 + (u1 − u0)·v/v_ref; the terms with v are zero in u0.
+        let without_v = u0.dot(&self.theta_scaled);
+        let slope = (u1 - u0).dot(&self.theta_scaled) / reference::V;
+        InverseModel {
+            f_hat_v0: reference::F * without_v,
+            df_hat_dv: reference::F * slope,
+        }
+    }
+
+    /// Whether every number is finite and P symmetric with a positive diagonal (a state a run
+    /// can reach; for restored FMU states).
+    pub fn is_consistent(&self) -> bool {
+        let finite = self
+            .z_hat
+            .iter()
+            .chain(self.theta_scaled.iter())
+            .chain(self.covariance.iter())
+            .chain([&self.f_hat, &self.f_error])
+            .all(|v| v.is_finite());
+        let p = &self.covariance;
+        finite && (0..TERMS).all(|i| p[(i, i)] > 0.0) && *p == p.transpose()
+    }
+}
+
+/// ẑ⁺ = ẑ·e^(−c) + travel·(1 − e^(−c))/c: the exact observer step over a travel with
+/// c = κ·|travel| (model.md §3). One expm1 gives both factors, keeping the small-c digits of
+/// (1 − e^(−c))/c → 1.
+#[inline]
+fn exact_step(z: f64, c: f64, travel: f64) -> f64 {
+    let e_m1 = (-c).exp_m1();
+    let phi = if c > 1e-12 { -e_m1 / c } else { 1.0 };
+    let next = z * (1.0 + e_m1) + travel * phi;
+    if next.is_finite() {
+        next
+    } else {
+        z
+    }
+}
+
+#[cfg(test)]
+// Index loops over several parallel arrays (observer states, rates, references) read best.
+#[allow(clippy::needless_range_loop)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scales_follow_the_references() {
+        let s = BankSettings::default().scales();
+        assert_eq!(s[0], 1.0 / 3000.0);
+        assert_eq!(s[3], 0.2 / 3000.0);
+        assert_eq!(s[TERM_XDOT], 0.2);
+        assert_eq!(s[TERM_X], 0.01);
+        assert_eq!(s[TERM_ONE], 1.0);
+    }
+
+    /// The held step is the exact solution: a fine explicit integration of dẑ/dt = ẋ − κ|ẋ|ẑ
+    /// agrees, and ẑ tends to sign(ẋ)/κ.
+    #[test]
+    fn the_held_step_is_the_ode_solution() {
+        let settings = BankSettings::default();
+        let mut bank = BankIdentifier::new(&settings);
+        bank.z_hat = [1e-4, -2e-4, 0.0, 5e-6];
+        let (xdot, h): (f64, f64) = (-0.3, 2e-3);
+        let mut fine = bank.z_hat;
+        let n = 200_000;
+        for _ in 0..n {
+            for (z, &k) in fine.iter_mut().zip(&settings.rates) {
+                *z += h / n as f64 * (xdot - k * xdot.abs() * *z);
+            }
+        }
+        bank.advance_held(&settings, xdot, h);
+        for j in 0..OBSERVERS {
+            let scale = 1.0 / settings.rates[j];
+            assert!((bank.z_hat[j] - fine[j]).abs() < 1e-5 * scale, "{j}");
+        }
+        bank.advance_held(&settings, xdot, 10.0);
+        for j in 0..OBSERVERS {
+            assert!((bank.z_hat[j] + 1.0 / settings.rates[j]).abs() < 1e-15);
+        }
+    }
+
+    /// With a velocity ramp through zero the piecewise step matches a fine integration.
+    #[test]
+    fn the_ramp_step_handles_a_reversal() {
+        let settings = BankSettings::default();
+        let mut bank = BankIdentifier::new(&settings);
+        bank.z_hat = [2e-4, 5e-5, -1e-5, 0.0];
+        let (xdot0, xddot, h): (f64, f64, f64) = (0.2, -300.0, 1e-3);
+        let mut fine = bank.z_hat;
+        let n = 400_000;
+        let dt = h / n as f64;
+        for i in 0..n {
+            let xdot = xdot0 + xddot * (i as f64 + 0.5) * dt;
+            for (z, &k) in fine.iter_mut().zip(&settings.rates) {
+                *z += dt * (xdot - k * xdot.abs() * *z);
+            }
+        }
+        bank.advance_ramp(&settings, xdot0, xddot, h);
+        for j in 0..OBSERVERS {
+            let scale = 1.0 / settings.rates[j];
+            assert!(
+                (bank.z_hat[j] - fine[j]).abs() < 1e-4 * scale,
+                "{j}: {} vs {}",
+                bank.z_hat[j],
+                fine[j]
+            );
+        }
+        // without a reversal it is the held step's formula with the travel
+        let mut a = BankIdentifier::new(&settings);
+        let mut b = a.clone();
+        a.advance_ramp(&settings, 0.1, 0.0, 1e-3);
+        b.advance_held(&settings, 0.1, 1e-3);
+        for j in 0..OBSERVERS {
+            assert!((a.z_hat[j] - b.z_hat[j]).abs() <= 1e-16 / settings.rates[j]);
+        }
+    }
+
+    #[test]
+    fn the_covariance_stays_exactly_symmetric_and_is_capped() {
+        let settings = BankSettings {
+            covariance_trace_max: 3000.0,
+            ..BankSettings::default()
+        };
+        let shared = IdentifierSettings::default();
+        let mut bank = BankIdentifier::new(&settings);
+        for k in 0..5000 {
+            let t = k as f64 * 1e-3;
+            let xdot = 0.3 * (27.0 * t).cos();
+            let x = 0.011 * (27.0 * t).sin();
+            let v = (3.7 * t).sin().abs();
+            bank.sample(
+                &shared,
+                &settings,
+                x,
+                xdot,
+                v,
+                500.0 * (27.0 * t).cos().signum(),
+            );
+            bank.advance_held(&settings, xdot, 1e-3);
+            let p = &bank.covariance;
+            assert_eq!(*p, p.transpose());
+            assert!(p.trace() <= 3000.0 * (1.0 + 1e-12));
+        }
+        assert!(bank.is_consistent());
+    }
+}
