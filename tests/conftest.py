@@ -81,11 +81,11 @@ class Cli:
         assert done.returncode == 0, f"{' '.join(cmd)} failed:\n{done.stderr}"
         return done.stdout
 
-    def exp1(self, preset: str = "alvarez2002") -> Table:
-        return self.table("simulate", "--scenario", "paper-exp1", "--preset", preset)
+    def exp1(self, preset: str = "alvarez2002", identifier: str = "paper") -> Table:
+        return self.table("simulate", "--scenario", "paper-exp1", "--preset", preset, "--identifier", identifier)
 
-    def exp2(self, preset: str = "alvarez2002") -> Table:
-        return self.table("simulate", "--scenario", "paper-exp2", "--preset", preset)
+    def exp2(self, preset: str = "alvarez2002", identifier: str = "paper") -> Table:
+        return self.table("simulate", "--scenario", "paper-exp2", "--preset", preset, "--identifier", identifier)
 
 
 @pytest.fixture(scope="session")

@@ -56,9 +56,16 @@ OUTPUTS = (
     "z",
     "y",
     "u",
+    *(f"bank_theta_{i}" for i in range(1, 21)),
+    "yield_force",
+    "post_yield_damping",
+    "stiffness_hat",
+    "force_offset",
+    "F_hat_v0",
+    "dF_hat_dv",
 )
 THETA = ("theta1", "theta2", "theta3", "theta4")
-# The CLI's output header (src/io.rs OUTPUT_HEADER): time, the inputs, the outputs.
+# The CLI's output header (src/io.rs output_header): time, the inputs, the outputs.
 CLI_HEADER = ("time",) + INPUTS + OUTPUTS
 
 # Plant parameter sets of model.md §1, by interface name (SI units).

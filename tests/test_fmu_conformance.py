@@ -35,6 +35,16 @@ IDENTIFIER = {
     "tolerance": ("Real", "fixed", None),  # chosen by the implementation
     # beyond interface.md: the excitation dead zone of issue 6 (0 switches it off)
     "excitation_min": ("Real", "fixed", 1.0),
+    # the observer bank (interface.md's last section)
+    "identifier_model": ("Integer", "fixed", 1.0),
+    "bank_rate_1": ("Real", "fixed", 3000.0),
+    "bank_rate_2": ("Real", "fixed", 10000.0),
+    "bank_rate_3": ("Real", "fixed", 30000.0),
+    "bank_rate_4": ("Real", "fixed", 100000.0),
+    "bank_P0": ("Real", "fixed", 100.0),
+    "bank_covariance_trace_max": ("Real", "fixed", 1e6),
+    # beyond interface.md: a bank identified before, frozen (experiment 2 of the bank)
+    **{f"bank_theta_start_{i}": ("Real", "fixed", 0.0) for i in range(1, 21)},
 }
 UNITS = {
     "x": "m",
@@ -52,6 +62,22 @@ UNITS = {
     "sigma2": "N.s/m",
     "sigma1_min": "N.s/m",
     "kappa_min": "1/m",
+    "bank_rate_1": "1/m",
+    "yield_force": "N",
+    "post_yield_damping": "N.s/m",
+    "stiffness_hat": "N/m",
+    "force_offset": "N",
+    "F_hat_v0": "N",
+    "dF_hat_dv": "N/V",
+    # the SI unit of each term's coefficient (model.md §7 order): observer 1, then x and 1
+    "bank_theta_1": "N/m",
+    "bank_theta_2": "N/(m.V)",
+    "bank_theta_3": "N.s/m2",
+    "bank_theta_4": "N.s/(m2.V)",
+    "bank_theta_17": "N.s/m",
+    "bank_theta_18": "N.s/(m.V)",
+    "bank_theta_19": "N/m",
+    "bank_theta_20": "N",
 }
 
 
@@ -114,8 +140,10 @@ def test_model_description_is_the_interface_contract(model_description):
     outputs = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in md.outputs}
     assert set(outputs) == set(OUTPUTS)
     assert {"x", "xdot"} <= outputs["F"]
-    for name in ("F_hat", "F_error", *THETA):
+    for name in ("F_hat", "F_error", *THETA, "yield_force", "bank_theta_1"):
         assert not (outputs[name] & set(INPUTS)), f"{name} must not depend on inputs directly"
+    # the inverse model is evaluated at the current inputs (interface.md)
+    assert outputs["F_hat_v0"] == {"x", "xdot"} and outputs["dF_hat_dv"] == {"xdot"}
     assert {u.variable.name for u in md.initialUnknowns} == set(OUTPUTS)
 
 

@@ -45,6 +45,37 @@ def exp1_inputs(t: float):
 # the paper's experiments
 
 
+BANK_THETA = [f"bank_theta_{i}" for i in range(1, 21)]
+
+
+@pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
+def test_paper_exp1_with_the_bank_matches_cli(preset, cli, damper):
+    """identifier_model = 2 (model.md §7) through the FMU and `mrdamper --identifier bank`."""
+    table = cli.exp1(preset, "bank")
+    times = table.col("time").tolist()
+    d = damper(f"exp1-bank-{preset}")
+    rows = d.simulate(times, table.cols(INPUTS).tolist(), {**plant(preset), "identifier_model": 2})
+    assert_matches(rows, table, f"paper-exp1 {preset}, bank")
+    assert not d.errors(), d.errors()
+    # the bank identified, the paper identifier did not run
+    col = {name: k for k, name in enumerate(OUTPUTS)}
+    assert np.all(rows[-1, [col[n] for n in BANK_THETA]] != 0.0)
+    assert np.all(rows[:, [col[n] for n in THETA]] == 0.0)
+
+
+@pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
+def test_paper_exp2_with_the_bank_matches_cli(preset, cli, damper):
+    """The bank frozen at the end of experiment 1 through bank_theta_start_1..20."""
+    theta = cli.exp1(preset, "bank").cols(BANK_THETA)[-1].tolist()
+    table = cli.exp2(preset, "bank")
+    params = {**plant(preset), "identifier_model": 2, "identification_enabled": False}
+    params.update({f"bank_theta_start_{k + 1}": theta[k] for k in range(20)})
+    d = damper(f"exp2-bank-{preset}")
+    rows = d.simulate(table.col("time").tolist(), table.cols(INPUTS).tolist(), params)
+    assert_matches(rows, table, f"paper-exp2 {preset}, bank")
+    assert not d.errors(), d.errors()
+
+
 @pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
 def test_paper_exp1_matches_cli(preset, cli, damper):
     table = cli.exp1(preset)
@@ -148,6 +179,14 @@ PARAMETER_CASES = {
         {"identification_enabled": False, **{f"theta{k + 1}_start": THETA0[k] for k in range(4)}},
         ["--freeze", "--theta-start", ",".join(map(repr, THETA0))],
     ),
+    "bank": ({"identifier_model": 2}, ["--identifier", "bank"]),
+    "bank_settings": (
+        {"identifier_model": 2, "bank_rate_1": 2000.0, "bank_rate_2": 8000.0, "bank_rate_3": 25000.0,
+         "bank_rate_4": 90000.0, "bank_P0": 20.0, "bank_covariance_trace_max": 3000.0, "lambda": 0.998},
+        ["--identifier", "bank", "--bank-rates", "2000,8000,25000,90000", "--bank-p0", "20",
+         "--bank-trace-max", "3000", "--lambda", "0.998"],
+    ),
+    "bank_freeze": ({"identifier_model": 2, "identification_enabled": False}, ["--identifier", "bank", "--freeze"]),
     "plant": (
         {"c0a": 2500.0, "k1": 800.0, "x0": 0.05, "n": 1.5, "eta": 120.0},
         ["--param", "c0a=2500", "--param", "k1=800", "--param", "x0=0.05", "--param", "n=1.5", "--param", "eta=120"],

@@ -22,7 +22,10 @@ INPUTS = ("x", "xdot", "v", "F_measured")
 OUTPUTS = (
     "F", "F_hat", "F_error", "theta1", "theta2", "theta3", "theta4",
     "sigma0", "sigma1", "a0", "a1", "z_hat", "z", "y", "u",
+    *(f"bank_theta_{i}" for i in range(1, 21)),
+    "yield_force", "post_yield_damping", "stiffness_hat", "force_offset", "F_hat_v0", "dF_hat_dv",
 )
+BANK_THETA = tuple(f"bank_theta_{i}" for i in range(1, 21))
 THETA = ("theta1", "theta2", "theta3", "theta4")
 # The reference CLI's CSV header (time, the inputs, the outputs).
 CSV_HEADER = ("time",) + INPUTS + OUTPUTS
@@ -275,7 +278,7 @@ class DamperFMU:
         return np.frombuffer(self._out_val, dtype=np.float64).copy()
 
     def outputs_into(self, row: np.ndarray):
-        """Writes all outputs (order ``OUTPUTS``) into ``row`` (a float64 array of length 15)."""
+        """Writes all outputs (order ``OUTPUTS``) into ``row`` (a float64 array of length ``len(OUTPUTS)``)."""
         self._guard(lambda: self._fmu.fmi2GetReal(self._c, self._out_vr, len(OUTPUTS), self._out_val))
         row[:] = np.frombuffer(self._out_val, dtype=np.float64)
 

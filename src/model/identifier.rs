@@ -377,13 +377,23 @@ impl Identifier {
     /// The steady-sliding limits of Eq. (6) with the observer's rate κ(v) (interface.md): with
     /// ẑ at its fixed point sign(ẋ)/κ, F̂ = θ̂1·v/κ·sign(ẋ) + (θ̂4 − (θ̂2 + θ̂3·v)/κ)·ẋ. The
     /// yield force is θ̂1·v/κ(v); the slope is θ̂4 − σ̂1 while κ is above κ_min, and uses the
-    /// clamped κ below. No stiffness or offset term: both 0.
+    /// clamped κ below. No stiffness or offset term: both 0. With κ_min = 0 the rate can be
+    /// 0: ẑ then integrates ẋ without bound, there is no steady sliding, and the limits are
+    /// those of κ → 0 that stay finite: no yield force, the slope θ̂4 of the ẋ term.
     pub fn sliding_limits(&self, settings: &IdentifierSettings, v: f64) -> BankRecovered {
         let kappa = self.observer_rate(settings, v);
         let theta = &self.theta;
+        let yield_force = theta[0] * v / kappa;
+        let slope = theta[3] - (theta[1] + theta[2] * v) / kappa;
+        let (yield_force, post_yield_damping) =
+            if kappa > 0.0 && yield_force.is_finite() && slope.is_finite() {
+                (yield_force, slope)
+            } else {
+                (0.0, theta[3])
+            };
         BankRecovered {
-            yield_force: theta[0] * v / kappa,
-            post_yield_damping: theta[3] - (theta[1] + theta[2] * v) / kappa,
+            yield_force,
+            post_yield_damping,
             stiffness: 0.0,
             force_offset: 0.0,
         }
