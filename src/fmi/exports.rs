@@ -199,8 +199,11 @@ pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// Switches log categories (`nCategories = 0`: all of them; `logAll`: all of them; an unknown
-/// category is an error and changes nothing).
+/// Sets the debug logging (see [`Logger::set_debug_logging`]): `loggingOn = fmi2False`: none;
+/// `fmi2True` with `nCategories = 0`: every category; with `nCategories > 0`: exactly the
+/// listed ones (`logAll`: every category). Each call replaces the previous setting, including
+/// the one of fmi2Instantiate's `loggingOn`. An unknown or NULL category name is an error and
+/// changes nothing. Errors are reported whatever the setting.
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `categories` holds `nCategories` strings.
@@ -223,7 +226,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                 let cats = input_slice(categories, nCategories, "categories")?;
                 let names = cats
                     .iter()
-                    .map(|&p| c_str(p, "a category name"))
+                    .enumerate()
+                    .map(|(i, &p)| c_str(p, &format!("categories[{i}]")))
                     .collect::<CallResult<Vec<&str>>>()?;
                 inst.logger
                     .set_debug_logging(on, &names)
@@ -1464,6 +1468,68 @@ mod tests {
             assert_eq!(fmi2ExitInitializationMode(c), OK);
             let all = log.take();
             assert!(all.iter().all(|(_, c, _)| c == "logEvents") && !all.is_empty());
+            fmi2FreeInstance(c);
+        }
+    }
+
+    /// Issue 13: after fmi2Instantiate(loggingOn = fmi2True),
+    /// fmi2SetDebugLogging(fmi2True, 1, {"logStatusWarning"}) returned fmi2OK but logCalls and
+    /// logEvents kept coming. Now only warnings (and errors, always) arrive.
+    #[test]
+    fn a_category_list_narrows_the_logging_of_instantiate() {
+        let log = Log::default();
+        let c = instantiate(&log, true);
+        let categories = |all: &[(fmi2Status, String, String)]| {
+            let mut v: Vec<String> = all.iter().map(|(_, c, _)| c.clone()).collect();
+            v.dedup();
+            v
+        };
+        // SAFETY: valid instance and arrays.
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert!(categories(&log.take()).contains(&"logCalls".to_string()));
+            let cats = [c"logStatusWarning".as_ptr()];
+            assert_eq!(fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()), OK);
+            log.take();
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+            assert_eq!(fmi2SetReal(c, &VR_V, 1, &-1.0), OK);
+            assert_eq!(fmi2ExitInitializationMode(c), WARNING, "negative voltage");
+            assert_eq!(
+                fmi2DoStep(c, 5.0, 1e-3, 1),
+                ERROR,
+                "wrong communication point"
+            );
+            let all = log.take();
+            assert_eq!(
+                categories(&all),
+                ["logStatusWarning", "logStatusError"],
+                "{all:?}"
+            );
+            // a NULL entry is refused by index and changes nothing
+            let cats = [c"logEvents".as_ptr(), ptr::null()];
+            assert_eq!(fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()), ERROR);
+            let errors = log.errors();
+            assert_eq!(errors.len(), 1);
+            assert!(errors[0].contains("categories[1] is NULL"), "{errors:?}");
+            assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 1), OK);
+            assert!(log.take().is_empty(), "still only warnings and errors");
+            // off with a list: off entirely, errors still reported
+            let cats = [c"logEvents".as_ptr()];
+            assert_eq!(fmi2SetDebugLogging(c, 0, 1, cats.as_ptr()), OK);
+            assert_eq!(fmi2SetReal(c, &VR_V, 1, &-2.0), OK);
+            assert_eq!(fmi2DoStep(c, 1e-3, 1e-3, 1), OK);
+            assert_eq!(fmi2Terminate(c), OK);
+            assert!(log.take().is_empty());
+            assert_eq!(fmi2DoStep(c, 2e-3, 1e-3, 1), ERROR);
+            assert_eq!(categories(&log.take()), ["logStatusError"]);
+            // on again without a list: every category, not the earlier one
+            assert_eq!(fmi2SetDebugLogging(c, 1, 0, ptr::null()), OK);
+            assert_eq!(fmi2Reset(c), OK);
+            let got = categories(&log.take());
+            assert!(
+                got.contains(&"logCalls".to_string()) && got.contains(&"logEvents".to_string()),
+                "{got:?}"
+            );
             fmi2FreeInstance(c);
         }
     }

@@ -66,7 +66,9 @@ pub struct Logger {
 
 impl Logger {
     /// A logger calling `callback` (may be `None`: nothing is logged) with `environment`;
-    /// `logging_on` enables every category (fmi2Instantiate's `loggingOn`).
+    /// `logging_on` is fmi2Instantiate's `loggingOn`: every category on, or none (errors are
+    /// reported either way). FMI 2.0 §2.1.5 leaves to the FMU which categories `loggingOn`
+    /// enables; all of them is what `fmi2SetDebugLogging(fmi2True, 0, NULL)` gives.
     pub fn new(
         callback: fmi2CallbackLogger,
         environment: fmi2ComponentEnvironment,
@@ -87,25 +89,39 @@ impl Logger {
         Logger::new(None, std::ptr::null_mut(), c"test".into(), false)
     }
 
-    /// `fmi2SetDebugLogging`: no categories → all; `logAll` → all; an unknown name is an
-    /// error and changes nothing.
+    /// `fmi2SetDebugLogging(loggingOn = on, categories)`. Every call replaces the whole
+    /// setting, by FMI 2.0(.1) §2.1.5: "If loggingOn=fmi2True, debug logging is enabled,
+    /// otherwise it is switched off. If loggingOn=fmi2True and nCategories > 0, then only debug
+    /// messages according to the categories argument shall be printed via the logger
+    /// function." (2.0.2 adds "If loggingOn = fmi2True and nCategories = 0, then all debug
+    /// messages shall be output"; 2.0.3 rewords it all as "debug logging is enabled for the log
+    /// categories specified in categories, otherwise it is disabled".) So:
+    ///
+    /// * `on = false`: no debug category at all. The names are checked like any others but
+    ///   not remembered: a later `fmi2SetDebugLogging(true, 0)` enables every category, a
+    ///   later `fmi2SetDebugLogging(true, n)` exactly its own list.
+    /// * `on = true`, no names: every category.
+    /// * `on = true`, names: exactly the named categories, whatever was on before; `logAll`
+    ///   among them stands for every category.
+    ///
+    /// An unknown name (or, from the C ABI, a NULL one) is an error and changes nothing: the
+    /// master asked for something this FMU cannot give, and a half-applied list would hide it.
+    /// Errors are reported whatever the setting (see [`Logger::error`]), so naming or leaving
+    /// out `logStatusError` changes nothing for them.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
-        let mut enabled = self.enabled;
-        if categories.is_empty() {
-            enabled = [on; 4];
-        }
-        for name in categories {
+        let mut enabled = [categories.is_empty(); 4];
+        for (i, name) in categories.iter().enumerate() {
             let cats = Category::from_name(name).ok_or_else(|| {
                 format!(
-                    "unknown log category {name:?} (known: {})",
+                    "categories[{i}] = {name:?} is not a log category of this FMU (known: {})",
                     super::description::DECLARED_LOG_CATEGORIES.join(", ")
                 )
             })?;
             for c in cats {
-                enabled[c.index()] = on;
+                enabled[c.index()] = true;
             }
         }
-        self.enabled = enabled;
+        self.enabled = if on { enabled } else { [false; 4] };
         Ok(())
     }
 
@@ -114,8 +130,11 @@ impl Logger {
         self.callback.is_some() && self.enabled[category.index()]
     }
 
-    /// An error: always passed to the logger (FMI 2.0 §2.1.3: for fmi2Error the logger has
-    /// been called), under `logStatusError`.
+    /// An error: always passed to the logger, under `logStatusError`, whatever the debug
+    /// logging setting. FMI 2.0 §2.1.3 makes the message part of the status: for fmi2Error
+    /// "function logger was called in the FMU [...] and it is expected that this function has
+    /// shown the prepared information message to the user" (only fmi2Discard's message is
+    /// tied to debug mode); `fmi2SetDebugLogging` controls debug logging.
     pub fn error(&self, message: &str) {
         self.emit(fmi2Status_fmi2Error, Category::Error, message);
     }
@@ -186,21 +205,91 @@ mod tests {
         assert_eq!(escape("a\0b").to_str().unwrap(), "a\u{FFFD}b");
     }
 
+    const ALL: [bool; 4] = [true; 4];
+    const NONE: [bool; 4] = [false; 4];
+    /// [logEvents, logStatusWarning, logStatusError, logCalls]
+    const WARNING_ONLY: [bool; 4] = [false, true, false, false];
+
+    /// Each combination of loggingOn and categories, from each starting point (all on as after
+    /// fmi2Instantiate(loggingOn = fmi2True), all off, a subset): the result never depends on
+    /// what was on before.
     #[test]
-    fn categories() {
-        let mut l = Logger::silent();
-        assert!(!l.enabled[Category::Warning.index()]);
-        l.set_debug_logging(true, &[]).unwrap();
-        assert_eq!(l.enabled, [true; 4]);
-        l.set_debug_logging(false, &["logCalls"]).unwrap();
-        assert_eq!(l.enabled, [true, true, true, false]);
-        assert!(l.set_debug_logging(false, &["logEvents", "nope"]).is_err());
-        assert_eq!(l.enabled, [true, true, true, false], "unchanged on error");
-        l.set_debug_logging(false, &["logAll"]).unwrap();
-        assert_eq!(l.enabled, [false; 4]);
+    fn every_call_replaces_the_setting() {
+        let cases: [(bool, &[&str], [bool; 4]); 12] = [
+            (true, &[], ALL),
+            (true, &["logStatusWarning"], WARNING_ONLY),
+            (true, &["logEvents", "logCalls"], [true, false, false, true]),
+            (true, &["logCalls", "logCalls"], [false, false, false, true]),
+            (true, &["logStatusError"], [false, false, true, false]),
+            (true, &["logAll"], ALL),
+            (true, &["logStatusWarning", "logAll"], ALL),
+            (false, &[], NONE),
+            (false, &["logStatusWarning"], NONE),
+            (false, &["logAll"], NONE),
+            (false, &["logEvents", "logCalls"], NONE),
+            (true, &["logEvents"], [true, false, false, false]),
+        ];
+        for before in [ALL, NONE, WARNING_ONLY, [true, false, true, true]] {
+            for (on, names, after) in cases {
+                let mut l = Logger::silent();
+                l.enabled = before;
+                l.set_debug_logging(on, names).unwrap();
+                assert_eq!(
+                    l.enabled, after,
+                    "from {before:?}: fmi2SetDebugLogging({on}, {names:?})"
+                );
+            }
+        }
+    }
+
+    /// The issue-13 case: fmi2Instantiate(loggingOn = fmi2True), then
+    /// fmi2SetDebugLogging(fmi2True, 1, {"logStatusWarning"}) kept logCalls and logEvents on.
+    #[test]
+    fn a_category_list_after_instantiation_with_logging_on_narrows_it() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), c"test".into(), true);
+        assert_eq!(l.enabled, ALL, "loggingOn at instantiation: every category");
         l.set_debug_logging(true, &["logStatusWarning"]).unwrap();
-        assert_eq!(l.enabled, [false, true, false, false]);
-        // no callback: nothing is enabled in effect
-        assert!(!l.enabled(Category::Warning));
+        assert_eq!(l.enabled, WARNING_ONLY);
+        // off, then on again without a list: every category, not the earlier list
+        l.set_debug_logging(false, &["logStatusWarning"]).unwrap();
+        assert_eq!(l.enabled, NONE);
+        l.set_debug_logging(true, &[]).unwrap();
+        assert_eq!(l.enabled, ALL);
+        let off = Logger::new(None, std::ptr::null_mut(), c"test".into(), false);
+        assert_eq!(off.enabled, NONE);
+    }
+
+    #[test]
+    fn an_unknown_name_is_an_error_and_changes_nothing() {
+        for on in [true, false] {
+            let mut l = Logger::silent();
+            l.enabled = WARNING_ONLY;
+            let e = l
+                .set_debug_logging(on, &["logEvents", "logBogus"])
+                .unwrap_err();
+            assert!(e.contains("categories[1] = \"logBogus\""), "{e}");
+            assert!(
+                e.contains("logEvents, logStatusWarning"),
+                "names the known ones: {e}"
+            );
+            assert_eq!(
+                l.enabled, WARNING_ONLY,
+                "unchanged on error (loggingOn = {on})"
+            );
+            // names are case-sensitive, as in the model description
+            assert!(l.set_debug_logging(on, &["logcalls"]).is_err());
+            assert!(l.set_debug_logging(on, &[""]).is_err());
+            assert_eq!(l.enabled, WARNING_ONLY);
+        }
+    }
+
+    #[test]
+    fn without_a_callback_nothing_is_enabled_in_effect() {
+        let mut l = Logger::silent();
+        l.set_debug_logging(true, &[]).unwrap();
+        assert_eq!(l.enabled, ALL);
+        for c in Category::ALL {
+            assert!(!l.enabled(c));
+        }
     }
 }

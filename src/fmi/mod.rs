@@ -82,10 +82,13 @@
 //! **Reset** returns to the just-instantiated state (start values, start time, no run); the
 //! logging settings and the issued FMU states are kept.
 //!
-//! **Logging.** `fmi2Instantiate(loggingOn)` switches every category; `fmi2SetDebugLogging`
-//! switches the named ones (`logAll`: all; no names: all; an unknown name: `fmi2Error`).
-//! Categories: `logEvents`, `logStatusWarning`, `logStatusError`, `logCalls`, `logAll`.
-//! Messages are formatted by the FMU with `%` escaped as `%%`.
+//! **Logging.** Categories: `logEvents`, `logStatusWarning`, `logStatusError`, `logCalls`,
+//! `logAll`. `fmi2Instantiate(loggingOn)` switches every category on or off. Each
+//! `fmi2SetDebugLogging` call replaces the whole setting (FMI 2.0 §2.1.5): `loggingOn =
+//! fmi2False` switches debug logging off (the names, if any, are checked but not kept);
+//! `fmi2True` with no names enables every category, with names exactly those (`logAll`: all).
+//! An unknown or NULL name is `fmi2Error` and changes nothing. Errors (`logStatusError`) are
+//! reported whatever the setting. Messages are formatted by the FMU with `%` escaped as `%%`.
 
 pub mod description;
 mod exports;
