@@ -266,6 +266,54 @@ fn a_state_passed_where_its_address_is_expected_is_refused() {
     assert_eq!(alloc::counts().live_bytes, before.live_bytes, "no leak");
 }
 
+/// A live state of another instance passed where an `fmi2FMUstate*` is expected (the fmusim
+/// misuse against the wrong instance): not in this instance's registry, so the FMU reads it as
+/// the master's variable and finds the state's tag, neither NULL nor a handle. All three
+/// functions refuse it (before: the first word of the other state's data, 0, read as NULL:
+/// fmi2FreeFMUstate returned fmi2OK and fmi2GetFMUstate wrote a new handle into it).
+#[test]
+fn a_state_of_another_instance_passed_where_an_address_is_expected_is_refused() {
+    let before = alloc::counts();
+    {
+        let a = Fmu::running("a");
+        let b = Fmu::running("b");
+        b.steps(10);
+        let sb = b.get_state();
+        let blob = b.blob(sb);
+        let (ea, eb) = (a.sink.errors.get(), b.sink.errors.get());
+        // SAFETY: the misuse: a live handle of b where an fmi2FMUstate* is expected; a reads
+        // only its first word (the tag).
+        unsafe {
+            assert_eq!(ffi!(a.api.free_fmu_state)(a.c, sb.cast()), ERROR);
+            assert_eq!(ffi!(a.api.get_fmu_state)(a.c, sb.cast()), ERROR);
+            assert_eq!(
+                ffi!(a.api.de_serialize_fmu_state)(
+                    a.c,
+                    blob.as_ptr().cast(),
+                    blob.len(),
+                    sb.cast()
+                ),
+                ERROR
+            );
+        }
+        assert_eq!(a.sink.errors.get() - ea, 3, "one logged error each");
+        assert_eq!(b.sink.errors.get(), eb);
+        assert!(
+            a.sink.last.borrow().contains("points to an FMU state"),
+            "{}",
+            a.sink.last.borrow()
+        );
+        assert_eq!(b.blob(sb), blob, "b's state is untouched");
+        // and it still restores in b
+        let f = b.force();
+        b.steps(5);
+        // SAFETY: a registered handle of b.
+        assert_eq!(unsafe { ffi!(b.api.set_fmu_state)(b.c, sb) }, OK);
+        assert_eq!(b.force(), f);
+    }
+    assert_eq!(alloc::counts().live_bytes, before.live_bytes, "no leak");
+}
+
 /// A serialized state can be deserialized into any instance of the model (a new handle of
 /// that instance), but a handle stays bound to the instance that issued it; overwriting a
 /// handle in place keeps its address; every handle is freed with its instance.

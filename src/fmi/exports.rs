@@ -325,9 +325,10 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         let inst = unsafe { Box::from_raw(c.cast::<Instance>()) };
         inst.logger.call(|| "fmi2FreeInstance()".into());
         for address in &inst.states {
-            // SAFETY: every address in the registry came from Box::into_raw of a ModelData in
-            // this instance and was removed from it when freed, so each is freed once here.
-            drop(unsafe { Box::from_raw(*address as *mut ModelData) });
+            // SAFETY: every address in the registry came from Box::into_raw of a Held in
+            // `issue` for this instance and was removed from it when freed, so each is freed
+            // once here.
+            drop(unsafe { Box::from_raw(*address as *mut Held) });
         }
     }));
 }
@@ -672,14 +673,63 @@ pub unsafe extern "C" fn fmi2SetString(
 
 // ---- FMU states -----------------------------------------------------------------------------
 
+/// What an FMU-state handle points to: a tag, then the model data. The tag comes first
+/// (`repr(C)`) and is never written after the box is made, so that reading a handle's first
+/// word, as happens when a master passes a state of *another* instance where the address of an
+/// `fmi2FMUstate` variable is expected, reads this initialized value, which is neither NULL nor
+/// any registered handle (it is odd; handles are aligned), and the call is refused without
+/// touching the state. Without it those bytes were whatever `ModelData`'s layout put there; in
+/// the build of issue 13 they were 0, read as NULL: fmi2FreeFMUstate returned fmi2OK doing
+/// nothing, and fmi2GetFMUstate wrote a new handle into the other instance's state.
+#[repr(C)]
+struct Held {
+    tag: usize,
+    data: ModelData,
+}
+
+/// The tag of every [`Held`] ("MRDSTATE" on 64-bit targets).
+const HELD_TAG: usize = 0x4D52_4453_5441_5445_u64 as usize;
+const _: () = assert!(HELD_TAG % 2 == 1, "odd, so never an aligned handle");
+
 /// Whether `state` is a handle this instance issued and has not freed.
 fn registered(inst: &Instance, state: fmi2FMUstate) -> bool {
     !state.is_null() && inst.states.contains(&(state as usize))
 }
 
+/// The model data of a registered handle (only the `data` field is borrowed, never the tag).
+///
+/// # Safety
+/// `state` is registered in a live instance (so it came from [`issue`] and is not freed), and
+/// no other reference to its data exists for `'a`.
+unsafe fn held<'a>(state: fmi2FMUstate) -> &'a mut ModelData {
+    // SAFETY: by the contract, a live Held box that nobody else references.
+    unsafe { &mut (*state.cast::<Held>()).data }
+}
+
+/// A new handle holding `data`, registered in `inst`.
+fn issue(inst: &mut Instance, data: ModelData) -> fmi2FMUstate {
+    let address = Box::into_raw(Box::new(Held {
+        tag: HELD_TAG,
+        data,
+    }));
+    inst.states.insert(address as usize);
+    address.cast()
+}
+
+/// Unregisters and frees a handle of `inst`.
+///
+/// # Safety
+/// `registered(inst, state)`, and no reference to its data is live.
+unsafe fn release(inst: &mut Instance, state: fmi2FMUstate) {
+    inst.states.remove(&(state as usize));
+    // SAFETY: registered, so it came from Box::into_raw in `issue`; it has just been removed
+    // from the registry, so it is freed once.
+    drop(unsafe { Box::from_raw(state.cast::<Held>()) });
+}
+
 /// Refuses a handle of this instance passed where the address of a handle (`fmi2FMUstate*`) is
-/// expected (the C `fmusim` of Reference-FMUs v0.0.39 does this in `fmi2FreeFMUstate`): the FMU
-/// would otherwise read the state's first bytes as a handle, and write a new handle into them.
+/// expected, in fmi2GetFMUstate and fmi2DeSerializeFMUstate: the FMU would otherwise read the
+/// state's first bytes as a handle, and write a new handle into them.
 fn check_not_a_state(inst: &Instance, slot: *mut fmi2FMUstate) -> CallResult {
     if registered(inst, slot.cast()) {
         return Err(Failure::rejected(
@@ -689,25 +739,50 @@ fn check_not_a_state(inst: &Instance, slot: *mut fmi2FMUstate) -> CallResult {
     Ok(())
 }
 
+/// The value of the master's `fmi2FMUstate` variable at `slot`, which is neither NULL nor a
+/// handle of `inst` (checked by the caller).
+///
+/// # Safety
+/// FMI contract: `slot` points to a readable `fmi2FMUstate`, or is a live handle of another
+/// instance of this FMU (whose first word is the immutable tag).
+unsafe fn read_variable(slot: *mut fmi2FMUstate) -> CallResult<fmi2FMUstate> {
+    // SAFETY: by the contract, an initialized, readable word.
+    let value = unsafe { slot.read() };
+    if value as usize == HELD_TAG {
+        return Err(Failure::rejected(format!(
+            "FMUstate = {slot:p} points to an FMU state (of another instance?), not to an fmi2FMUstate variable; nothing done"
+        )));
+    }
+    Ok(value)
+}
+
 fn unknown_state(state: fmi2FMUstate) -> Failure {
     Failure::rejected(format!(
         "FMU state {state:p} was not issued by this instance or was already freed"
     ))
 }
 
-/// Stores `data` in the handle `*slot`: a new handle if `*slot` is NULL, else the registered
-/// handle there is overwritten in place.
-fn store(inst: &mut Instance, slot: &mut fmi2FMUstate, data: ModelData) -> CallResult {
-    if slot.is_null() {
-        let address = Box::into_raw(Box::new(data));
-        inst.states.insert(address as usize);
-        *slot = address.cast();
-    } else if registered(inst, *slot) {
-        // SAFETY: registered handles point to live ModelData boxes owned by this instance;
-        // no other reference to it exists during this call.
-        unsafe { *slot.cast::<ModelData>() = data };
+/// Stores `data` for the handle variable at `slot` (neither NULL nor a handle of `inst`): into
+/// a new handle written there if it holds NULL, else into the registered handle it holds
+/// (overwritten in place).
+///
+/// # Safety
+/// FMI contract: `slot` points to the master's readable and writable `fmi2FMUstate` variable,
+/// or is a live handle of another instance (refused by [`read_variable`] before any write).
+unsafe fn store(inst: &mut Instance, slot: *mut fmi2FMUstate, data: ModelData) -> CallResult {
+    // SAFETY: forwarded contract.
+    let current = unsafe { read_variable(slot)? };
+    if current.is_null() {
+        let handle = issue(inst, data);
+        // SAFETY: a variable of the master (read_variable refused a state), writable by the
+        // FMI contract.
+        unsafe { slot.write(handle) };
+    } else if registered(inst, current) {
+        // SAFETY: registered in this instance, which is not in another call; no reference to
+        // its data is live.
+        *unsafe { held(current) } = data;
     } else {
-        return Err(unknown_state(*slot));
+        return Err(unknown_state(current));
     }
     Ok(())
 }
@@ -718,7 +793,7 @@ fn store(inst: &mut Instance, slot: &mut fmi2FMUstate, data: ModelData) -> CallR
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `FMUstate` points to a writable handle
-/// (unless it is NULL or itself a registered handle, which are refused before any access).
+/// (unless it is NULL or itself an FMU state, which are refused before any write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
@@ -731,14 +806,13 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
                 return Err(Failure::rejected("FMUstate is NULL"));
             }
             check_not_a_state(inst, FMUstate)?;
+            let data = inst.data.clone();
             // SAFETY: non-null and not one of our handles, so by the FMI contract it points
             // to a handle variable the master owns.
-            let slot = &mut *FMUstate;
-            let data = inst.data.clone();
-            store(inst, slot, data)?;
+            store(inst, FMUstate, data)?;
             inst.logger.event(&format!(
                 "FMU state {:p} taken at t = {}",
-                *slot,
+                FMUstate.read(),
                 inst.data.time()
             ));
             Ok(())
@@ -764,8 +838,8 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
                 if !registered(inst, FMUstate) {
                     return Err(unknown_state(FMUstate));
                 }
-                // SAFETY: registered handles point to live ModelData boxes owned by this instance.
-                let data = (*FMUstate.cast::<ModelData>()).clone();
+                // SAFETY: registered in this instance; no other reference to it is live.
+                let data = held(FMUstate).clone();
                 inst.data = data;
                 inst.logger.event(&format!(
                     "FMU state {FMUstate:p} restored: t = {}, state {}",
@@ -784,8 +858,8 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `FMUstate` points to a readable and
-/// writable handle (unless it is NULL or itself a registered handle, which are refused before
-/// any access).
+/// writable handle (unless it is NULL or itself an FMU state, which are refused before any
+/// write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
@@ -806,18 +880,18 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
                 check_not_a_state(inst, FMUstate)?;
                 // SAFETY: non-null, and not one of our handles, so by the FMI contract it is the
                 // master's fmi2FMUstate variable.
-                let slot = &mut *FMUstate;
-                if slot.is_null() {
+                let state = read_variable(FMUstate)?;
+                if state.is_null() {
                     return Ok(());
                 }
-                if !registered(inst, *slot) {
-                    return Err(unknown_state(*slot));
+                if !registered(inst, state) {
+                    return Err(unknown_state(state));
                 }
-                inst.states.remove(&(*slot as usize));
-                // SAFETY: the handle was registered, so it came from Box::into_raw and is freed
-                // once (it has just been removed from the registry).
-                drop(Box::from_raw(slot.cast::<ModelData>()));
-                *slot = ptr::null_mut();
+                // SAFETY: registered; no reference to it is live.
+                release(inst, state);
+                // SAFETY: the master's variable (read_variable refused a state), writable by
+                // the FMI contract.
+                FMUstate.write(ptr::null_mut());
                 Ok(())
             },
         )
@@ -828,8 +902,8 @@ fn serialized(inst: &Instance, state: fmi2FMUstate) -> CallResult<Vec<u8>> {
     if !registered(inst, state) {
         return Err(unknown_state(state));
     }
-    // SAFETY: registered handles point to live ModelData boxes owned by this instance.
-    let data = unsafe { &*state.cast::<ModelData>() };
+    // SAFETY: registered in this instance; no other reference to it is live during the call.
+    let data = unsafe { held(state) };
     snapshot::serialize(data).map_err(Failure::rejected)
 }
 
@@ -903,8 +977,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `serializedState` holds `size` readable
-/// bytes; `FMUstate` points to a readable and writable handle (unless it is NULL or itself a
-/// registered handle, which are refused before any access).
+/// bytes; `FMUstate` points to a readable and writable handle (unless it is NULL or itself an
+/// FMU state, which are refused before any write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: fmi2Component,
@@ -927,8 +1001,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 let data = snapshot::deserialize(blob).map_err(Failure::rejected)?;
                 // SAFETY: non-null and not one of our handles, so it points to the master's
                 // handle variable (FMI contract).
-                let slot = &mut *FMUstate;
-                store(inst, slot, data)
+                store(inst, FMUstate, data)
             },
         )
     }
@@ -1686,7 +1759,7 @@ mod tests {
             buf[size / 2] ^= 4;
             assert_eq!(fmi2DeSerializeFMUstate(c, buf.as_ptr(), size, &mut d), OK);
             assert!(!d.is_null() && d != s);
-            assert_eq!(*d.cast::<ModelData>(), *s.cast::<ModelData>());
+            assert_eq!(*held(d), *held(s));
             assert_eq!(inst(c).states.len(), 2);
             // free: sets NULL; NULL again is ignored; a freed handle is unknown
             let freed = s;
@@ -1713,7 +1786,7 @@ mod tests {
         unsafe {
             let mut s: fmi2FMUstate = ptr::null_mut();
             assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
-            let before = (*s.cast::<ModelData>()).clone();
+            let before = held(s).clone();
             let mut size = 0;
             assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut size), OK);
             let mut blob = vec![0 as fmi2Byte; size];
@@ -1728,11 +1801,55 @@ mod tests {
             let errors = log.errors();
             assert_eq!(errors.len(), 3, "{errors:?}");
             assert!(errors.iter().all(|m| m.contains("where the address")));
-            assert_eq!(*s.cast::<ModelData>(), before, "the state is untouched");
+            assert_eq!(*held(s), before, "the state is untouched");
             assert_eq!(inst(c).states.len(), 1, "no handle was issued");
             assert_eq!(fmi2SetFMUstate(c, s), OK);
             assert_eq!(fmi2FreeFMUstate(c, &mut s), OK);
             fmi2FreeInstance(c);
+        }
+    }
+
+    /// A state of another instance passed where the address of a handle is expected: it is
+    /// not in this instance's registry, so it is read as the master's variable, which gives the
+    /// state's tag (never NULL, never a handle): all three functions refuse it and touch
+    /// nothing, in either instance.
+    #[test]
+    fn a_state_of_another_instance_passed_as_an_address_is_refused_everywhere() {
+        let (log_a, log_b) = (Log::default(), Log::default());
+        let (a, b) = (running(&log_a), running(&log_b));
+        // SAFETY: valid instances; the misused pointer is a live handle of b, of which a reads
+        // only the tag.
+        unsafe {
+            let mut sb: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(b, &mut sb), OK);
+            let before = held(sb).clone();
+            let mut size = 0;
+            assert_eq!(fmi2SerializedFMUstateSize(b, sb, &mut size), OK);
+            let mut blob = vec![0 as fmi2Byte; size];
+            assert_eq!(fmi2SerializeFMUstate(b, sb, blob.as_mut_ptr(), size), OK);
+            log_a.take();
+            assert_eq!(fmi2GetFMUstate(a, sb.cast()), ERROR);
+            assert_eq!(
+                fmi2DeSerializeFMUstate(a, blob.as_ptr(), size, sb.cast()),
+                ERROR
+            );
+            assert_eq!(fmi2FreeFMUstate(a, sb.cast()), ERROR);
+            let errors = log_a.errors();
+            assert_eq!(errors.len(), 3, "{errors:?}");
+            assert!(
+                errors
+                    .iter()
+                    .all(|m| m.contains("points to an FMU state (of another instance?)")),
+                "{errors:?}"
+            );
+            assert_eq!(*held(sb), before, "b's state is untouched");
+            assert!(inst(a).states.is_empty(), "a issued nothing");
+            assert_eq!(inst(b).states.len(), 1);
+            assert!(log_b.errors().is_empty());
+            assert_eq!(fmi2SetFMUstate(b, sb), OK);
+            assert_eq!(fmi2FreeFMUstate(b, &mut sb), OK);
+            fmi2FreeInstance(a);
+            fmi2FreeInstance(b);
         }
     }
 

@@ -73,8 +73,9 @@
 //! **FMU states.** `fmi2GetFMUstate` copies the whole model data (parameters, inputs, pending
 //! input derivatives, the run, the state-machine state); the instance keeps a registry of the
 //! handles it issued, and `fmi2SetFMUstate`, `fmi2FreeFMUstate` and the serialization functions
-//! accept only those (anything else, including a handle passed where its address is expected,
-//! is `fmi2Error`, never undefined behaviour); `fmi2FreeInstance` frees the handles still
+//! accept only those (anything else, including a handle of this or another instance passed
+//! where its address is expected, is `fmi2Error`, never undefined behaviour: a handle's first
+//! word is a tag that is neither NULL nor a handle); `fmi2FreeInstance` frees the handles still
 //! registered. The serialized form is described in `snapshot`: magic, format version, GUID,
 //! length, postcard payload and an FNV-1a checksum; truncated, corrupted, foreign or
 //! inconsistent blobs are refused.

@@ -17,13 +17,15 @@
 //!   and inputs and parameters read back are bit for bit what was set; Booleans are 0 or 1;
 //!   `fmi2GetRealStatus` gives the FMU's time; a rejected serialization writes nothing;
 //! * FMU-state handles: only handles this instance issued and has not freed are accepted
-//!   (freed, foreign, interior, random and NULL handles, and a handle passed where its address
-//!   is expected, give `fmi2Error`); restoring a state restores what was saved; serialized
-//!   states round-trip, and truncated, padded, bit-flipped and random blobs are refused.
+//!   (freed, foreign, interior, random and NULL handles, and a handle of either instance passed
+//!   where its address is expected, give `fmi2Error`); restoring a state restores what was
+//!   saved; serialized states round-trip, and truncated, padded, bit-flipped and random blobs
+//!   are refused.
 //!
 //! Never done (undefined behaviour on the caller's side in FMI 2.0): calling an instance after
 //! `fmi2FreeInstance`, passing non-NULL pointers that do not point to as many elements as
-//! announced, dereferencing a handle of another instance as if it were the address of one.
+//! announced, or to anything but an `fmi2FMUstate` variable or a live FMU state (whose first
+//! word the FMU reads: its tag) where an `fmi2FMUstate*` is expected.
 //!
 //! Work bound: a step that the FMU would accept is skipped (not called) when it would process
 //! more identifier samples or simulated seconds than a budget. From a state restored from a
@@ -464,6 +466,8 @@ enum HandleArg {
     Garbage(usize),
     /// A live handle of this instance passed where its address is expected.
     StateAsAddress(usize),
+    /// A live handle of the other instance passed where the address of a handle is expected.
+    ForeignAsAddress(usize),
 }
 
 /// The blob given to `fmi2DeSerializeFMUstate`.
@@ -2099,6 +2103,9 @@ impl<'s, S: Source> Interp<'s, S> {
             3 if !dead.is_empty() => HandleArg::Dead(pick(&dead, self)),
             4 if !foreign.is_empty() => HandleArg::Foreign(pick(&foreign, self)),
             5 if address_misuse && !own.is_empty() => HandleArg::StateAsAddress(pick(&own, self)),
+            7 if address_misuse && !foreign.is_empty() => {
+                HandleArg::ForeignAsAddress(pick(&foreign, self))
+            }
             6 if !own.is_empty() => {
                 // an interior pointer of a live handle
                 let h = pick(&own, self);
@@ -2121,7 +2128,10 @@ impl<'s, S: Source> Interp<'s, S> {
     /// The variable passed as `*FMUstate` for `a` (for `Null`, no variable).
     fn slot_value(a: HandleArg) -> fmi2FMUstate {
         match a {
-            HandleArg::Null | HandleArg::Fresh | HandleArg::StateAsAddress(_) => ptr::null_mut(),
+            HandleArg::Null
+            | HandleArg::Fresh
+            | HandleArg::StateAsAddress(_)
+            | HandleArg::ForeignAsAddress(_) => ptr::null_mut(),
             HandleArg::Own(h)
             | HandleArg::Dead(h)
             | HandleArg::Foreign(h)
@@ -2134,7 +2144,9 @@ impl<'s, S: Source> Interp<'s, S> {
     fn slot_acceptable(&self, k: usize, a: HandleArg) -> bool {
         match a {
             HandleArg::Fresh => true,
-            HandleArg::Null | HandleArg::StateAsAddress(_) => false,
+            HandleArg::Null | HandleArg::StateAsAddress(_) | HandleArg::ForeignAsAddress(_) => {
+                false
+            }
             HandleArg::Own(h)
             | HandleArg::Dead(h)
             | HandleArg::Foreign(h)
@@ -2150,7 +2162,9 @@ impl<'s, S: Source> Interp<'s, S> {
         let mut var = Self::slot_value(a);
         let s = match a {
             HandleArg::Null => f(ptr::null_mut()),
-            HandleArg::StateAsAddress(h) => f(h as *mut fmi2FMUstate),
+            HandleArg::StateAsAddress(h) | HandleArg::ForeignAsAddress(h) => {
+                f(h as *mut fmi2FMUstate)
+            }
             _ => f(&mut var),
         };
         (s, var)
@@ -2194,7 +2208,8 @@ impl<'s, S: Source> Interp<'s, S> {
         let ex = self.gate(k, F::GetFMUstate, ex);
         let (api, c, e0) = (self.api, self.slots[k].c, self.errors(k));
         // SAFETY: the pointer is NULL, the address of a local variable, or (the misuse) a
-        // live handle of this instance, which the FMU must recognize before writing to it.
+        // live handle of this instance, which the FMU must recognize before writing to it, or
+        // of the other one, whose first word (its tag) the FMU reads and refuses.
         let (s, after) = Self::with_slot(a, |p| unsafe { ffi!(api.get_fmu_state)(c, p) });
         self.note(k, format!("fmi2GetFMUstate({a:?}) -> {s} {after:p}"));
         if self.settle(k, F::GetFMUstate, s, ex, e0) == Outcome::Ok {
@@ -2211,7 +2226,10 @@ impl<'s, S: Source> Interp<'s, S> {
         let value = Self::slot_value(a);
         let live = self.slots[k].live(value as usize);
         let ex = match (a, live) {
-            (HandleArg::Fresh | HandleArg::StateAsAddress(_), _) => return,
+            (
+                HandleArg::Fresh | HandleArg::StateAsAddress(_) | HandleArg::ForeignAsAddress(_),
+                _,
+            ) => return,
             (_, Some(_)) => SUCCEED,
             _ => REJECT,
         };
@@ -2245,7 +2263,9 @@ impl<'s, S: Source> Interp<'s, S> {
         let value = Self::slot_value(a);
         let live = self.slots[k].live(value as usize);
         let ex = match a {
-            HandleArg::Null | HandleArg::StateAsAddress(_) => REJECT,
+            HandleArg::Null | HandleArg::StateAsAddress(_) | HandleArg::ForeignAsAddress(_) => {
+                REJECT
+            }
             HandleArg::Fresh => SUCCEED,
             _ if live.is_some() => SUCCEED,
             _ => REJECT,
@@ -2254,7 +2274,7 @@ impl<'s, S: Source> Interp<'s, S> {
         let (api, c, e0) = (self.api, self.slots[k].c, self.errors(k));
         // SAFETY: NULL, the address of a local variable, or (the misuse of Reference-FMUs'
         // fmusim 0.0.39) a live handle of this instance, which the FMU must recognize before
-        // reading it as an address.
+        // reading it as an address, or of the other one, whose tag the FMU reads and refuses.
         let (s, after) = Self::with_slot(a, |p| unsafe { ffi!(api.free_fmu_state)(c, p) });
         self.note(k, format!("fmi2FreeFMUstate({a:?}) -> {s} {after:p}"));
         if self.settle(k, F::FreeFMUstate, s, ex, e0) == Outcome::Ok {
@@ -2484,7 +2504,7 @@ impl<'s, S: Source> Interp<'s, S> {
             .map_or(ptr::null(), |b| b.as_ptr().cast::<fmi2Byte>());
         // SAFETY: `data` is NULL or holds `size` bytes (NullLen passes NULL with a length,
         // which the FMU must refuse); the handle pointer is NULL, a local, or a live handle of
-        // this instance (the misuse the FMU must recognize).
+        // either instance (the misuse the FMU must recognize).
         let (s, after) = Self::with_slot(a, |p| unsafe {
             ffi!(api.de_serialize_fmu_state)(c, data, size, p)
         });
