@@ -1,16 +1,18 @@
 //! Defensive FMU-state handles (issue 6, item 4): `fmi2SetFMUstate`, `fmi2FreeFMUstate` and the
 //! serialization functions accept only handles that this instance issued and has not freed;
 //! anything else — NULL, a freed handle, another instance's handle, a random or interior
-//! pointer, the state passed where its address is expected (the C `fmusim` of Reference-FMUs
-//! v0.0.39 does that in `fmi2FreeFMUstate`) — gives `fmi2Error` with a logged message, touches
-//! nothing, and leaks nothing (counting allocator).
+//! pointer, a state of another instance passed where its address is expected, the state
+//! passed where its address is expected to fmi2GetFMUstate or fmi2DeSerializeFMUstate — gives
+//! `fmi2Error` with a logged message, touches nothing, and leaks nothing (counting allocator).
+//! The one exception is the state passed itself to `fmi2FreeFMUstate` (the C `fmusim` of
+//! Reference-FMUs v0.0.39 does that): it is freed, with `fmi2Warning`.
 
 #[path = "robustness_support/alloc.rs"]
 mod alloc;
 #[path = "robustness_support/api.rs"]
 mod api;
 
-use api::{instantiate, Api, Sink, ERROR, OK};
+use api::{instantiate, Api, Sink, ERROR, OK, WARNING};
 use fmi_sys::fmi2::*;
 use mrdamper::fmi::description::{VR_F, VR_V, VR_X, VR_XDOT};
 use std::ptr;
@@ -226,11 +228,12 @@ fn only_live_handles_of_this_instance_are_accepted() {
 }
 
 /// The C `fmusim` of Reference-FMUs v0.0.39 calls `fmi2FreeFMUstate(c, state)` where
-/// `fmi2FreeFMUstate(c, &state)` is meant. That, and the same misuse in fmi2GetFMUstate and
-/// fmi2DeSerializeFMUstate, is refused: the state is not read as an address, nothing is written
-/// into it, it stays usable, and fmi2FreeInstance frees it (no leak).
+/// `fmi2FreeFMUstate(c, &state)` is meant. fmi2FreeFMUstate frees such a state (fmi2Warning);
+/// the same misuse in fmi2GetFMUstate and fmi2DeSerializeFMUstate, which would write into the
+/// state, is refused: the state is not read as an address, nothing is written into it, and it
+/// stays usable. Nothing leaks either way.
 #[test]
-fn a_state_passed_where_its_address_is_expected_is_refused() {
+fn a_state_passed_where_its_address_is_expected() {
     let before = alloc::counts();
     {
         let a = Fmu::running("a");
@@ -243,14 +246,13 @@ fn a_state_passed_where_its_address_is_expected_is_refused() {
         // SAFETY: the misuse: a registered handle where an fmi2FMUstate* is expected; the
         // FMU recognizes it before any access.
         unsafe {
-            assert_eq!(ffi!(api.free_fmu_state)(a.c, s.cast()), ERROR);
             assert_eq!(ffi!(api.get_fmu_state)(a.c, s.cast()), ERROR);
             assert_eq!(
                 ffi!(api.de_serialize_fmu_state)(a.c, blob.as_ptr().cast(), blob.len(), s.cast()),
                 ERROR
             );
         }
-        assert_eq!(a.sink.errors.get() - e0, 3);
+        assert_eq!(a.sink.errors.get() - e0, 2);
         assert!(
             a.sink.last.borrow().contains("where the address"),
             "{}",
@@ -261,7 +263,12 @@ fn a_state_passed_where_its_address_is_expected_is_refused() {
         // SAFETY: a registered handle.
         assert_eq!(unsafe { ffi!(api.set_fmu_state)(a.c, s) }, OK);
         assert_eq!(a.force(), f);
-        // the state is left for fmi2FreeInstance (Drop), as fmusim's run would
+        // fmusim's free: the state is freed, with a warning (logged only with logging on)
+        // SAFETY: as above; the FMU frees the registered handle and reads nothing through it.
+        assert_eq!(unsafe { ffi!(api.free_fmu_state)(a.c, s.cast()) }, WARNING);
+        a.refuses(s, "a state freed by fmusim's call");
+        // a second state, left for fmi2FreeInstance (Drop), as a master that never frees
+        a.get_state();
     }
     assert_eq!(alloc::counts().live_bytes, before.live_bytes, "no leak");
 }

@@ -1,14 +1,16 @@
-"""FMU state: get/set rollback, serialization into a fresh process, corrupted blobs."""
+"""FMU state: get/set rollback, serialization into a fresh process, corrupted blobs, and the
+fmi2FreeFMUstate call of Reference-FMUs' fmusim v0.0.39."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 import textwrap
+from ctypes import POINTER, addressof, byref, c_uint64, cast
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import fmi2Error
+from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2Warning
 
 from fmu_harness import INPUTS, ROOT, FMICallException, bits, write_csv
 
@@ -186,3 +188,92 @@ def test_corrupted_blob_is_refused(how, damper, run_data):
     good = d.deserialize(blob)
     d.set_state(good)
     assert np.array_equal(bits(d.run(times, inputs, 500, 600)), bits(expected))
+
+
+# --------------------------------------------------------------------------------------------
+# fmusim v0.0.39: fmi2FreeFMUstate(S, FMUState) with the state itself
+
+
+def as_address(value: int):
+    """The integer ``value`` as the ``fmi2FMUstate*`` argument itself (what fmusim passes)."""
+    return cast(value, POINTER(fmi2FMUstate))
+
+
+def free_refused(d, argument, *needles: str):
+    d.clear_log()
+    with pytest.raises(FMICallException) as refused:
+        d.fmu.fmi2FreeFMUstate(d.c, argument)
+    assert refused.value.status == fmi2Error
+    errors = d.errors()
+    assert len(errors) == 1, errors
+    for needle in needles:
+        assert needle in errors[0].message, errors[0].message
+
+
+def test_fmusim_frees_a_state_passed_as_itself(damper, run_data):
+    """The C fmusim of Reference-FMUs v0.0.39 (fmusim/FMIUtil.c, FMIRestoreFMUStateFromFile
+    line 630 and FMISaveFMUStateToFile line 703) holds the state in a ``void* FMUState`` and
+    calls ``FMI2FreeFMUstate(S, FMUState)``: the state itself where its address is expected.
+    The FMU recognizes one of its own live states, frees it and answers fmi2Warning; everything
+    else that is not the address of a variable holding one of its states is still refused."""
+    times, inputs = run_data
+    d = damper("fmusim")
+    other = damper("other")
+    d.initialize(None, inputs[0], times[0])
+    other.initialize(None, inputs[0], times[0])
+    d.run(times, inputs, 0, 300)
+    state = d.get_state()
+    keep = d.get_state()
+    blob = d.serialize(keep)
+    expected = d.run(times, inputs, 300, 400)
+    foreign = other.get_state()
+    d.clear_log()
+
+    # the fmusim call, exactly: the state's value as the fmi2FMUstate* argument
+    assert d.fmu.fmi2FreeFMUstate(d.c, as_address(state.value)) == fmi2Warning
+    warnings = [r for r in d.log if r.status == fmi2Warning]
+    assert len(warnings) == 1 and warnings[0].category == "logStatusWarning", d.log
+    message = warnings[0].message
+    assert "fmi2FreeFMUstate was given the FMU state" in message, message
+    assert "itself instead of its address" in message and "freed it anyway" in message, message
+    assert hex(state.value) in message, message
+    assert not d.errors(), d.errors()
+
+    # it is freed: a second free (as fmi2FMUstate*, the standard's form) and a restore are refused
+    free_refused(d, byref(state), "was not issued by this instance or was already freed")
+    d.clear_log()
+    with pytest.raises(FMICallException):
+        d.set_state(state)
+    assert d.errors()
+
+    # still refused: another instance's state (passed itself, or in the variable), a pointer to
+    # memory holding garbage, a garbage value in the variable, NULL
+    free_refused(d, as_address(foreign.value), "points to an FMU state (of another instance?)")
+    free_refused(d, byref(foreign), "was not issued by this instance")
+    garbage = (c_uint64 * 4)(*[0x5A5A5A5A5A5A5A58] * 4)
+    free_refused(d, as_address(addressof(garbage)), "was not issued by this instance")
+    assert list(garbage) == [0x5A5A5A5A5A5A5A58] * 4, "a refused call writes nothing"
+    free_refused(d, byref(fmi2FMUstate(0xDEADBEEF)), "was not issued by this instance")
+    free_refused(d, None, "FMUstate is NULL")
+
+    # the other states are intact and usable
+    other.set_state(foreign)
+    assert d.serialize(keep) == blob
+    d.set_state(keep)
+    assert np.array_equal(bits(d.run(times, inputs, 300, 400)), bits(expected))
+    d.free_state(keep)
+    other.free_state(foreign)
+    assert not other.errors(), other.errors()
+
+
+def test_fmusim_free_with_logging_off_still_warns_by_status(damper, run_data):
+    """With debug logging off the warning message is not passed on (logStatusWarning is a debug
+    category), but the status still says what happened."""
+    times, inputs = run_data
+    d = damper("quiet", logging_on=False)
+    d.initialize(None, inputs[0], times[0])
+    state = d.get_state()
+    d.clear_log()
+    assert d.fmu.fmi2FreeFMUstate(d.c, as_address(state.value)) == fmi2Warning
+    assert d.log == []
+    free_refused(d, byref(state), "was already freed")

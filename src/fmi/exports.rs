@@ -729,7 +729,8 @@ unsafe fn release(inst: &mut Instance, state: fmi2FMUstate) {
 
 /// Refuses a handle of this instance passed where the address of a handle (`fmi2FMUstate*`) is
 /// expected, in fmi2GetFMUstate and fmi2DeSerializeFMUstate: the FMU would otherwise read the
-/// state's first bytes as a handle, and write a new handle into them.
+/// state's first bytes as a handle, and write a new handle into them. (fmi2FreeFMUstate frees
+/// such a state instead, see there.)
 fn check_not_a_state(inst: &Instance, slot: *mut fmi2FMUstate) -> CallResult {
     if registered(inst, slot.cast()) {
         return Err(Failure::rejected(
@@ -853,12 +854,28 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 }
 
 /// Frees an FMU state issued by this instance and sets `*FMUstate` to NULL (`*FMUstate == NULL`
-/// is accepted and ignored). A handle passed where its address is expected is detected and
-/// refused.
+/// is accepted and ignored).
+///
+/// A live state of this instance passed *itself*, where its address is expected, is freed too,
+/// with fmi2Warning: the C `fmusim` of Reference-FMUs v0.0.39 does exactly that, in
+/// `fmusim/FMIUtil.c` (`FMIRestoreFMUStateFromFile`, line 630, and `FMISaveFMUStateToFile`,
+/// line 703: `void* FMUState = NULL; ... CALL(FMI2FreeFMUstate(S, FMUState));`, where the
+/// `fmi2FMUstate*` parameter of `FMI2FreeFMUstate` in `src/FMI2.c` takes the `void*` state
+/// without a cast or an `&`). The case is unambiguous: the registry holds every handle this
+/// instance issued, and no master variable can lie at the address of one of them, so the
+/// pointer is compared with the registry *before* it is read as an address; whatever is not one
+/// of this instance's live handles is then read as the master's variable, as before (and a
+/// state of another instance is refused there by its tag).
+///
+/// fmusim v0.0.39 itself still stops at that warning: its `CALL` macro (`fmusim/FMIUtil.c`
+/// line 11, `fmusim/FMI2CSSimulation.c` line 7) treats any status above fmi2OK as a failure.
+/// `--final-fmu-state-file` writes the file and then exits with status 1; with
+/// `--initial-fmu-state-file` the restore returns the warning and the run ends before its first
+/// step (`FMI2CSSimulation.c` line 44). Only fmi2OK would let it through.
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `FMUstate` points to a readable and
-/// writable handle (unless it is NULL or itself an FMU state, which are refused before any
+/// writable handle (unless it is NULL or itself an FMU state, which are recognized before any
 /// write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
@@ -877,9 +894,19 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
                         "FMUstate is NULL (expected the address of an FMU state)",
                     ));
                 }
-                check_not_a_state(inst, FMUstate)?;
+                let itself: fmi2FMUstate = FMUstate.cast();
+                if registered(inst, itself) {
+                    // SAFETY: registered (the pointer value itself, never read as an address);
+                    // no reference to it is live.
+                    release(inst, itself);
+                    inst.warn(&format!(
+                        "fmi2FreeFMUstate was given the FMU state {itself:p} itself instead of its address (an fmi2FMUstate*, as the C fmusim of Reference-FMUs v0.0.39 passes it); freed it anyway. The variable that held it could not be set to NULL: do not use its value again"
+                    ));
+                    return Ok(());
+                }
                 // SAFETY: non-null, and not one of our handles, so by the FMI contract it is the
-                // master's fmi2FMUstate variable.
+                // master's fmi2FMUstate variable (or a state of another instance, refused by its
+                // tag).
                 let state = read_variable(FMUstate)?;
                 if state.is_null() {
                     return Ok(());
@@ -1733,8 +1760,8 @@ mod tests {
             assert_eq!(fmi2SetFMUstate(c, ptr::null_mut()), ERROR);
             let mut g = garbage;
             assert_eq!(fmi2GetFMUstate(c, &mut g), ERROR, "non-NULL and not ours");
-            // the fmusim bug: the state itself where its address is expected
-            assert_eq!(fmi2FreeFMUstate(c, s.cast()), ERROR);
+            // the state itself where its address is expected
+            assert_eq!(fmi2GetFMUstate(c, s.cast()), ERROR);
             assert!(log.errors().iter().any(|m| m.contains("where the address")));
             // serialization: size, too small a buffer, exact round trip
             let mut size = 0;
@@ -1776,10 +1803,10 @@ mod tests {
 
     /// Regression (issue 6): fmi2GetFMUstate and fmi2DeSerializeFMUstate given a handle where
     /// the address of one is expected returned fmi2OK and wrote a new handle into the state's
-    /// first bytes (when they happened to be zero), corrupting it. All three functions that
-    /// take an `fmi2FMUstate*` now refuse it and touch nothing.
+    /// first bytes (when they happened to be zero), corrupting it. Both now refuse it and touch
+    /// nothing (fmi2FreeFMUstate frees it: see the next test).
     #[test]
-    fn a_state_passed_as_its_own_address_is_refused_everywhere() {
+    fn a_state_passed_as_its_own_address_is_refused_where_it_would_be_written() {
         let log = Log::default();
         let c = running(&log);
         // SAFETY: valid instance; the misused pointer is a live handle, refused before use.
@@ -1797,15 +1824,85 @@ mod tests {
                 fmi2DeSerializeFMUstate(c, blob.as_ptr(), size, s.cast()),
                 ERROR
             );
-            assert_eq!(fmi2FreeFMUstate(c, s.cast()), ERROR);
             let errors = log.errors();
-            assert_eq!(errors.len(), 3, "{errors:?}");
+            assert_eq!(errors.len(), 2, "{errors:?}");
             assert!(errors.iter().all(|m| m.contains("where the address")));
             assert_eq!(*held(s), before, "the state is untouched");
             assert_eq!(inst(c).states.len(), 1, "no handle was issued");
             assert_eq!(fmi2SetFMUstate(c, s), OK);
             assert_eq!(fmi2FreeFMUstate(c, &mut s), OK);
             fmi2FreeInstance(c);
+        }
+    }
+
+    /// Issue 13: the C fmusim of Reference-FMUs v0.0.39 calls fmi2FreeFMUstate(c, state)
+    /// instead of fmi2FreeFMUstate(c, &state). A live state of this instance passed so is
+    /// freed, with fmi2Warning and a message; anything else that is not the address of a
+    /// variable holding one of this instance's handles is still refused.
+    #[test]
+    fn fmusim_frees_a_state_passed_as_itself() {
+        let (log, log_b) = (Log::default(), Log::default());
+        let (c, b) = (running(&log), running(&log_b));
+        // SAFETY: valid instances; the pointers passed are NULL, locals, or live handles of
+        // either instance, recognized before any write.
+        unsafe {
+            let mut s: fmi2FMUstate = ptr::null_mut();
+            let mut t: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+            assert_eq!(fmi2GetFMUstate(c, &mut t), OK);
+            let mut sb: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(b, &mut sb), OK);
+            let warnings = [c"logStatusWarning".as_ptr()];
+            assert_eq!(fmi2SetDebugLogging(c, 1, 1, warnings.as_ptr()), OK);
+            log.take();
+            // the fmusim call
+            assert_eq!(fmi2FreeFMUstate(c, s.cast()), WARNING);
+            let all = log.take();
+            assert_eq!(all.len(), 1, "{all:?}");
+            let (status, category, message) = &all[0];
+            assert_eq!((*status, category.as_str()), (WARNING, "logStatusWarning"));
+            assert!(
+                message.contains("was given the FMU state")
+                    && message.contains("itself instead of its address")
+                    && message.contains("freed it anyway"),
+                "{message}"
+            );
+            assert!(
+                message.contains(&format!("{s:p}")),
+                "names the state: {message}"
+            );
+            assert_eq!(inst(c).states.len(), 1, "s is freed, t is not");
+            // s is gone: neither form of a second free, nor any other use, accepts it
+            assert_eq!(fmi2SetFMUstate(c, s), ERROR);
+            let mut var = s;
+            assert_eq!(fmi2FreeFMUstate(c, &mut var), ERROR);
+            assert_eq!(var, s, "a refused free leaves the variable");
+            let errors = log.errors();
+            assert_eq!(errors.len(), 2, "{errors:?}");
+            assert!(errors
+                .iter()
+                .all(|m| m.contains("was not issued by this instance")));
+            // still refused: a handle of another instance, as the value of the variable or
+            // passed itself; a garbage value in the variable; NULL
+            let mut foreign = sb;
+            assert_eq!(fmi2FreeFMUstate(c, &mut foreign), ERROR);
+            assert_eq!(fmi2FreeFMUstate(c, sb.cast()), ERROR);
+            let mut local = [0x5a5a_5a5a_5a5a_5a5a_u64; 4];
+            let mut garbage: fmi2FMUstate = local.as_mut_ptr().cast();
+            assert_eq!(fmi2FreeFMUstate(c, &mut garbage), ERROR);
+            assert_eq!(fmi2FreeFMUstate(c, ptr::null_mut()), ERROR);
+            assert_eq!(log.errors().len(), 4);
+            assert_eq!(local, [0x5a5a_5a5a_5a5a_5a5a_u64; 4]);
+            assert_eq!(inst(c).states.len(), 1);
+            assert_eq!(inst(b).states.len(), 1, "b's state is still there");
+            assert_eq!(fmi2SetFMUstate(b, sb), OK);
+            // the state passed itself while logging is off: freed, fmi2Warning, no message
+            assert_eq!(fmi2SetDebugLogging(c, 0, 0, ptr::null()), OK);
+            assert_eq!(fmi2FreeFMUstate(c, t.cast()), WARNING);
+            assert!(log.take().is_empty());
+            assert!(inst(c).states.is_empty());
+            fmi2FreeInstance(c);
+            fmi2FreeInstance(b);
         }
     }
 

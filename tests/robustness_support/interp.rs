@@ -18,9 +18,10 @@
 //!   `fmi2GetRealStatus` gives the FMU's time; a rejected serialization writes nothing;
 //! * FMU-state handles: only handles this instance issued and has not freed are accepted
 //!   (freed, foreign, interior, random and NULL handles, and a handle of either instance passed
-//!   where its address is expected, give `fmi2Error`); restoring a state restores what was
-//!   saved; serialized states round-trip, and truncated, padded, bit-flipped and random blobs
-//!   are refused.
+//!   where its address is expected, give `fmi2Error`, except that `fmi2FreeFMUstate` frees a
+//!   live state of this instance passed itself, with `fmi2Warning`, as Reference-FMUs' fmusim
+//!   0.0.39 needs); restoring a state restores what was saved; serialized states round-trip,
+//!   and truncated, padded, bit-flipped and random blobs are refused.
 //!
 //! Never done (undefined behaviour on the caller's side in FMI 2.0): calling an instance after
 //! `fmi2FreeInstance`, passing non-NULL pointers that do not point to as many elements as
@@ -866,7 +867,7 @@ impl<'s, S: Source> Interp<'s, S> {
             3, // 29 nominal run
             1, // 30 probe
             1, // 31 instantiate over (a second instance in the other slot is independent)
-            1, // 32 free FMU state: the state-for-address misuse
+            1, // 32 free FMU state: the state-for-address misuse (fmusim 0.0.39)
             1, // 33 get FMU state into a bad slot
             1, // 34 set FMU state with a bad handle
             1, // 35 deserialize a mutated blob
@@ -2261,12 +2262,14 @@ impl<'s, S: Source> Interp<'s, S> {
 
     fn free_fmu_state(&mut self, k: usize, a: HandleArg) {
         let value = Self::slot_value(a);
-        let live = self.slots[k].live(value as usize);
+        let live = match a {
+            // the misuse of Reference-FMUs' fmusim 0.0.39: the FMU frees the state itself
+            HandleArg::StateAsAddress(h) => self.slots[k].live(h),
+            _ => self.slots[k].live(value as usize),
+        };
         let ex = match a {
-            HandleArg::Null | HandleArg::StateAsAddress(_) | HandleArg::ForeignAsAddress(_) => {
-                REJECT
-            }
-            HandleArg::Fresh => SUCCEED,
+            HandleArg::Null | HandleArg::ForeignAsAddress(_) => REJECT,
+            HandleArg::StateAsAddress(_) | HandleArg::Fresh => SUCCEED,
             _ if live.is_some() => SUCCEED,
             _ => REJECT,
         };
@@ -2278,6 +2281,13 @@ impl<'s, S: Source> Interp<'s, S> {
         let (s, after) = Self::with_slot(a, |p| unsafe { ffi!(api.free_fmu_state)(c, p) });
         self.note(k, format!("fmi2FreeFMUstate({a:?}) -> {s} {after:p}"));
         if self.settle(k, F::FreeFMUstate, s, ex, e0) == Outcome::Ok {
+            let misuse = matches!(a, HandleArg::StateAsAddress(_));
+            if misuse != (s == WARNING) {
+                self.fail(format!(
+                    "fmi2FreeFMUstate({a:?}) returned {}: fmi2Warning is for the state passed itself, fmi2OK otherwise",
+                    status_name(s)
+                ));
+            }
             if !after.is_null() {
                 self.fail(format!("fmi2FreeFMUstate left the handle at {after:p}"));
             }
