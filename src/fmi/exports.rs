@@ -765,12 +765,16 @@ fn unknown_state(state: fmi2FMUstate) -> Failure {
 
 /// Stores `data` for the handle variable at `slot` (neither NULL nor a handle of `inst`): into
 /// a new handle written there if it holds NULL, else into the registered handle it holds
-/// (overwritten in place).
+/// (overwritten in place). Returns the handle.
 ///
 /// # Safety
 /// FMI contract: `slot` points to the master's readable and writable `fmi2FMUstate` variable,
 /// or is a live handle of another instance (refused by [`read_variable`] before any write).
-unsafe fn store(inst: &mut Instance, slot: *mut fmi2FMUstate, data: ModelData) -> CallResult {
+unsafe fn store(
+    inst: &mut Instance,
+    slot: *mut fmi2FMUstate,
+    data: ModelData,
+) -> CallResult<fmi2FMUstate> {
     // SAFETY: forwarded contract.
     let current = unsafe { read_variable(slot)? };
     if current.is_null() {
@@ -778,14 +782,15 @@ unsafe fn store(inst: &mut Instance, slot: *mut fmi2FMUstate, data: ModelData) -
         // SAFETY: a variable of the master (read_variable refused a state), writable by the
         // FMI contract.
         unsafe { slot.write(handle) };
+        Ok(handle)
     } else if registered(inst, current) {
         // SAFETY: registered in this instance, which is not in another call; no reference to
         // its data is live.
         *unsafe { held(current) } = data;
+        Ok(current)
     } else {
-        return Err(unknown_state(current));
+        Err(unknown_state(current))
     }
-    Ok(())
 }
 
 /// Copies the whole model data (parameters, inputs, run, state-machine state) into an FMU
@@ -810,10 +815,9 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
             let data = inst.data.clone();
             // SAFETY: non-null and not one of our handles, so by the FMI contract it points
             // to a handle variable the master owns.
-            store(inst, FMUstate, data)?;
+            let handle = store(inst, FMUstate, data)?;
             inst.logger.event(&format!(
-                "FMU state {:p} taken at t = {}",
-                FMUstate.read(),
+                "FMU state {handle:p} taken at t = {}",
                 inst.data.time()
             ));
             Ok(())
@@ -1028,7 +1032,8 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 let data = snapshot::deserialize(blob).map_err(Failure::rejected)?;
                 // SAFETY: non-null and not one of our handles, so it points to the master's
                 // handle variable (FMI contract).
-                store(inst, FMUstate, data)
+                store(inst, FMUstate, data)?;
+                Ok(())
             },
         )
     }
