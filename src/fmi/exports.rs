@@ -199,8 +199,11 @@ pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// Switches log categories (`nCategories = 0`: all of them; `logAll`: all of them; an unknown
-/// category is an error and changes nothing).
+/// Sets the debug logging (see [`Logger::set_debug_logging`]): `loggingOn = fmi2False`: none;
+/// `fmi2True` with `nCategories = 0`: every category; with `nCategories > 0`: exactly the
+/// listed ones (`logAll`: every category). Each call replaces the previous setting, including
+/// the one of fmi2Instantiate's `loggingOn`. An unknown or NULL category name is an error and
+/// changes nothing. Errors are reported whatever the setting.
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `categories` holds `nCategories` strings.
@@ -223,7 +226,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                 let cats = input_slice(categories, nCategories, "categories")?;
                 let names = cats
                     .iter()
-                    .map(|&p| c_str(p, "a category name"))
+                    .enumerate()
+                    .map(|(i, &p)| c_str(p, &format!("categories[{i}]")))
                     .collect::<CallResult<Vec<&str>>>()?;
                 inst.logger
                     .set_debug_logging(on, &names)
@@ -321,9 +325,10 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         let inst = unsafe { Box::from_raw(c.cast::<Instance>()) };
         inst.logger.call(|| "fmi2FreeInstance()".into());
         for address in &inst.states {
-            // SAFETY: every address in the registry came from Box::into_raw of a ModelData in
-            // this instance and was removed from it when freed, so each is freed once here.
-            drop(unsafe { Box::from_raw(*address as *mut ModelData) });
+            // SAFETY: every address in the registry came from Box::into_raw of a Held in
+            // `issue` for this instance and was removed from it when freed, so each is freed
+            // once here.
+            drop(unsafe { Box::from_raw(*address as *mut Held) });
         }
     }));
 }
@@ -668,14 +673,64 @@ pub unsafe extern "C" fn fmi2SetString(
 
 // ---- FMU states -----------------------------------------------------------------------------
 
+/// What an FMU-state handle points to: a tag, then the model data. The tag comes first
+/// (`repr(C)`) and is never written after the box is made, so that reading a handle's first
+/// word, as happens when a master passes a state of *another* instance where the address of an
+/// `fmi2FMUstate` variable is expected, reads this initialized value, which is neither NULL nor
+/// any registered handle (it is odd; handles are aligned), and the call is refused without
+/// touching the state. Without it those bytes were whatever `ModelData`'s layout put there; in
+/// the build of issue 13 they were 0, read as NULL: fmi2FreeFMUstate returned fmi2OK doing
+/// nothing, and fmi2GetFMUstate wrote a new handle into the other instance's state.
+#[repr(C)]
+struct Held {
+    tag: usize,
+    data: ModelData,
+}
+
+/// The tag of every [`Held`] ("MRDSTATE" on 64-bit targets).
+const HELD_TAG: usize = 0x4D52_4453_5441_5445_u64 as usize;
+const _: () = assert!(HELD_TAG % 2 == 1, "odd, so never an aligned handle");
+
 /// Whether `state` is a handle this instance issued and has not freed.
 fn registered(inst: &Instance, state: fmi2FMUstate) -> bool {
     !state.is_null() && inst.states.contains(&(state as usize))
 }
 
+/// The model data of a registered handle (only the `data` field is borrowed, never the tag).
+///
+/// # Safety
+/// `state` is registered in a live instance (so it came from [`issue`] and is not freed), and
+/// no other reference to its data exists for `'a`.
+unsafe fn held<'a>(state: fmi2FMUstate) -> &'a mut ModelData {
+    // SAFETY: by the contract, a live Held box that nobody else references.
+    unsafe { &mut (*state.cast::<Held>()).data }
+}
+
+/// A new handle holding `data`, registered in `inst`.
+fn issue(inst: &mut Instance, data: ModelData) -> fmi2FMUstate {
+    let address = Box::into_raw(Box::new(Held {
+        tag: HELD_TAG,
+        data,
+    }));
+    inst.states.insert(address as usize);
+    address.cast()
+}
+
+/// Unregisters and frees a handle of `inst`.
+///
+/// # Safety
+/// `registered(inst, state)`, and no reference to its data is live.
+unsafe fn release(inst: &mut Instance, state: fmi2FMUstate) {
+    inst.states.remove(&(state as usize));
+    // SAFETY: registered, so it came from Box::into_raw in `issue`; it has just been removed
+    // from the registry, so it is freed once.
+    drop(unsafe { Box::from_raw(state.cast::<Held>()) });
+}
+
 /// Refuses a handle of this instance passed where the address of a handle (`fmi2FMUstate*`) is
-/// expected (the C `fmusim` of Reference-FMUs v0.0.39 does this in `fmi2FreeFMUstate`): the FMU
-/// would otherwise read the state's first bytes as a handle, and write a new handle into them.
+/// expected, in fmi2GetFMUstate and fmi2DeSerializeFMUstate: the FMU would otherwise read the
+/// state's first bytes as a handle, and write a new handle into them. (fmi2FreeFMUstate frees
+/// such a state instead, see there.)
 fn check_not_a_state(inst: &Instance, slot: *mut fmi2FMUstate) -> CallResult {
     if registered(inst, slot.cast()) {
         return Err(Failure::rejected(
@@ -685,27 +740,57 @@ fn check_not_a_state(inst: &Instance, slot: *mut fmi2FMUstate) -> CallResult {
     Ok(())
 }
 
+/// The value of the master's `fmi2FMUstate` variable at `slot`, which is neither NULL nor a
+/// handle of `inst` (checked by the caller).
+///
+/// # Safety
+/// FMI contract: `slot` points to a readable `fmi2FMUstate`, or is a live handle of another
+/// instance of this FMU (whose first word is the immutable tag).
+unsafe fn read_variable(slot: *mut fmi2FMUstate) -> CallResult<fmi2FMUstate> {
+    // SAFETY: by the contract, an initialized, readable word.
+    let value = unsafe { slot.read() };
+    if value as usize == HELD_TAG {
+        return Err(Failure::rejected(format!(
+            "FMUstate = {slot:p} points to an FMU state (of another instance?), not to an fmi2FMUstate variable; nothing done"
+        )));
+    }
+    Ok(value)
+}
+
 fn unknown_state(state: fmi2FMUstate) -> Failure {
     Failure::rejected(format!(
         "FMU state {state:p} was not issued by this instance or was already freed"
     ))
 }
 
-/// Stores `data` in the handle `*slot`: a new handle if `*slot` is NULL, else the registered
-/// handle there is overwritten in place.
-fn store(inst: &mut Instance, slot: &mut fmi2FMUstate, data: ModelData) -> CallResult {
-    if slot.is_null() {
-        let address = Box::into_raw(Box::new(data));
-        inst.states.insert(address as usize);
-        *slot = address.cast();
-    } else if registered(inst, *slot) {
-        // SAFETY: registered handles point to live ModelData boxes owned by this instance;
-        // no other reference to it exists during this call.
-        unsafe { *slot.cast::<ModelData>() = data };
+/// Stores `data` for the handle variable at `slot` (neither NULL nor a handle of `inst`): into
+/// a new handle written there if it holds NULL, else into the registered handle it holds
+/// (overwritten in place). Returns the handle.
+///
+/// # Safety
+/// FMI contract: `slot` points to the master's readable and writable `fmi2FMUstate` variable,
+/// or is a live handle of another instance (refused by [`read_variable`] before any write).
+unsafe fn store(
+    inst: &mut Instance,
+    slot: *mut fmi2FMUstate,
+    data: ModelData,
+) -> CallResult<fmi2FMUstate> {
+    // SAFETY: forwarded contract.
+    let current = unsafe { read_variable(slot)? };
+    if current.is_null() {
+        let handle = issue(inst, data);
+        // SAFETY: a variable of the master (read_variable refused a state), writable by the
+        // FMI contract.
+        unsafe { slot.write(handle) };
+        Ok(handle)
+    } else if registered(inst, current) {
+        // SAFETY: registered in this instance, which is not in another call; no reference to
+        // its data is live.
+        *unsafe { held(current) } = data;
+        Ok(current)
     } else {
-        return Err(unknown_state(*slot));
+        Err(unknown_state(current))
     }
-    Ok(())
 }
 
 /// Copies the whole model data (parameters, inputs, run, state-machine state) into an FMU
@@ -714,7 +799,7 @@ fn store(inst: &mut Instance, slot: &mut fmi2FMUstate, data: ModelData) -> CallR
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `FMUstate` points to a writable handle
-/// (unless it is NULL or itself a registered handle, which are refused before any access).
+/// (unless it is NULL or itself an FMU state, which are refused before any write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
@@ -727,14 +812,12 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
                 return Err(Failure::rejected("FMUstate is NULL"));
             }
             check_not_a_state(inst, FMUstate)?;
+            let data = inst.data.clone();
             // SAFETY: non-null and not one of our handles, so by the FMI contract it points
             // to a handle variable the master owns.
-            let slot = &mut *FMUstate;
-            let data = inst.data.clone();
-            store(inst, slot, data)?;
+            let handle = store(inst, FMUstate, data)?;
             inst.logger.event(&format!(
-                "FMU state {:p} taken at t = {}",
-                *slot,
+                "FMU state {handle:p} taken at t = {}",
                 inst.data.time()
             ));
             Ok(())
@@ -760,8 +843,8 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
                 if !registered(inst, FMUstate) {
                     return Err(unknown_state(FMUstate));
                 }
-                // SAFETY: registered handles point to live ModelData boxes owned by this instance.
-                let data = (*FMUstate.cast::<ModelData>()).clone();
+                // SAFETY: registered in this instance; no other reference to it is live.
+                let data = held(FMUstate).clone();
                 inst.data = data;
                 inst.logger.event(&format!(
                     "FMU state {FMUstate:p} restored: t = {}, state {}",
@@ -775,13 +858,29 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 }
 
 /// Frees an FMU state issued by this instance and sets `*FMUstate` to NULL (`*FMUstate == NULL`
-/// is accepted and ignored). A handle passed where its address is expected is detected and
-/// refused.
+/// is accepted and ignored).
+///
+/// A live state of this instance passed *itself*, where its address is expected, is freed too,
+/// with fmi2Warning: the C `fmusim` of Reference-FMUs v0.0.39 does exactly that, in
+/// `fmusim/FMIUtil.c` (`FMIRestoreFMUStateFromFile`, line 630, and `FMISaveFMUStateToFile`,
+/// line 703: `void* FMUState = NULL; ... CALL(FMI2FreeFMUstate(S, FMUState));`, where the
+/// `fmi2FMUstate*` parameter of `FMI2FreeFMUstate` in `src/FMI2.c` takes the `void*` state
+/// without a cast or an `&`). The case is unambiguous: the registry holds every handle this
+/// instance issued, and no master variable can lie at the address of one of them, so the
+/// pointer is compared with the registry *before* it is read as an address; whatever is not one
+/// of this instance's live handles is then read as the master's variable, as before (and a
+/// state of another instance is refused there by its tag).
+///
+/// fmusim v0.0.39 itself still stops at that warning: its `CALL` macro (`fmusim/FMIUtil.c`
+/// line 11, `fmusim/FMI2CSSimulation.c` line 7) treats any status above fmi2OK as a failure.
+/// `--final-fmu-state-file` writes the file and then exits with status 1; with
+/// `--initial-fmu-state-file` the restore returns the warning and the run ends before its first
+/// step (`FMI2CSSimulation.c` line 44). Only fmi2OK would let it through.
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `FMUstate` points to a readable and
-/// writable handle (unless it is NULL or itself a registered handle, which are refused before
-/// any access).
+/// writable handle (unless it is NULL or itself an FMU state, which are recognized before any
+/// write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
@@ -799,21 +898,31 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
                         "FMUstate is NULL (expected the address of an FMU state)",
                     ));
                 }
-                check_not_a_state(inst, FMUstate)?;
-                // SAFETY: non-null, and not one of our handles, so by the FMI contract it is the
-                // master's fmi2FMUstate variable.
-                let slot = &mut *FMUstate;
-                if slot.is_null() {
+                let itself: fmi2FMUstate = FMUstate.cast();
+                if registered(inst, itself) {
+                    // SAFETY: registered (the pointer value itself, never read as an address);
+                    // no reference to it is live.
+                    release(inst, itself);
+                    inst.warn(&format!(
+                        "fmi2FreeFMUstate was given the FMU state {itself:p} itself instead of its address (an fmi2FMUstate*, as the C fmusim of Reference-FMUs v0.0.39 passes it); freed it anyway. The variable that held it could not be set to NULL: do not use its value again"
+                    ));
                     return Ok(());
                 }
-                if !registered(inst, *slot) {
-                    return Err(unknown_state(*slot));
+                // SAFETY: non-null, and not one of our handles, so by the FMI contract it is the
+                // master's fmi2FMUstate variable (or a state of another instance, refused by its
+                // tag).
+                let state = read_variable(FMUstate)?;
+                if state.is_null() {
+                    return Ok(());
                 }
-                inst.states.remove(&(*slot as usize));
-                // SAFETY: the handle was registered, so it came from Box::into_raw and is freed
-                // once (it has just been removed from the registry).
-                drop(Box::from_raw(slot.cast::<ModelData>()));
-                *slot = ptr::null_mut();
+                if !registered(inst, state) {
+                    return Err(unknown_state(state));
+                }
+                // SAFETY: registered; no reference to it is live.
+                release(inst, state);
+                // SAFETY: the master's variable (read_variable refused a state), writable by
+                // the FMI contract.
+                FMUstate.write(ptr::null_mut());
                 Ok(())
             },
         )
@@ -824,8 +933,8 @@ fn serialized(inst: &Instance, state: fmi2FMUstate) -> CallResult<Vec<u8>> {
     if !registered(inst, state) {
         return Err(unknown_state(state));
     }
-    // SAFETY: registered handles point to live ModelData boxes owned by this instance.
-    let data = unsafe { &*state.cast::<ModelData>() };
+    // SAFETY: registered in this instance; no other reference to it is live during the call.
+    let data = unsafe { held(state) };
     snapshot::serialize(data).map_err(Failure::rejected)
 }
 
@@ -899,8 +1008,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `serializedState` holds `size` readable
-/// bytes; `FMUstate` points to a readable and writable handle (unless it is NULL or itself a
-/// registered handle, which are refused before any access).
+/// bytes; `FMUstate` points to a readable and writable handle (unless it is NULL or itself an
+/// FMU state, which are refused before any write).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: fmi2Component,
@@ -923,8 +1032,8 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 let data = snapshot::deserialize(blob).map_err(Failure::rejected)?;
                 // SAFETY: non-null and not one of our handles, so it points to the master's
                 // handle variable (FMI contract).
-                let slot = &mut *FMUstate;
-                store(inst, slot, data)
+                store(inst, FMUstate, data)?;
+                Ok(())
             },
         )
     }
@@ -1468,6 +1577,68 @@ mod tests {
         }
     }
 
+    /// Issue 13: after fmi2Instantiate(loggingOn = fmi2True),
+    /// fmi2SetDebugLogging(fmi2True, 1, {"logStatusWarning"}) returned fmi2OK but logCalls and
+    /// logEvents kept coming. Now only warnings (and errors, always) arrive.
+    #[test]
+    fn a_category_list_narrows_the_logging_of_instantiate() {
+        let log = Log::default();
+        let c = instantiate(&log, true);
+        let categories = |all: &[(fmi2Status, String, String)]| {
+            let mut v: Vec<String> = all.iter().map(|(_, c, _)| c.clone()).collect();
+            v.dedup();
+            v
+        };
+        // SAFETY: valid instance and arrays.
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert!(categories(&log.take()).contains(&"logCalls".to_string()));
+            let cats = [c"logStatusWarning".as_ptr()];
+            assert_eq!(fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()), OK);
+            log.take();
+            assert_eq!(fmi2EnterInitializationMode(c), OK);
+            assert_eq!(fmi2SetReal(c, &VR_V, 1, &-1.0), OK);
+            assert_eq!(fmi2ExitInitializationMode(c), WARNING, "negative voltage");
+            assert_eq!(
+                fmi2DoStep(c, 5.0, 1e-3, 1),
+                ERROR,
+                "wrong communication point"
+            );
+            let all = log.take();
+            assert_eq!(
+                categories(&all),
+                ["logStatusWarning", "logStatusError"],
+                "{all:?}"
+            );
+            // a NULL entry is refused by index and changes nothing
+            let cats = [c"logEvents".as_ptr(), ptr::null()];
+            assert_eq!(fmi2SetDebugLogging(c, 1, 2, cats.as_ptr()), ERROR);
+            let errors = log.errors();
+            assert_eq!(errors.len(), 1);
+            assert!(errors[0].contains("categories[1] is NULL"), "{errors:?}");
+            assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 1), OK);
+            assert!(log.take().is_empty(), "still only warnings and errors");
+            // off with a list: off entirely, errors still reported
+            let cats = [c"logEvents".as_ptr()];
+            assert_eq!(fmi2SetDebugLogging(c, 0, 1, cats.as_ptr()), OK);
+            assert_eq!(fmi2SetReal(c, &VR_V, 1, &-2.0), OK);
+            assert_eq!(fmi2DoStep(c, 1e-3, 1e-3, 1), OK);
+            assert_eq!(fmi2Terminate(c), OK);
+            assert!(log.take().is_empty());
+            assert_eq!(fmi2DoStep(c, 2e-3, 1e-3, 1), ERROR);
+            assert_eq!(categories(&log.take()), ["logStatusError"]);
+            // on again without a list: every category, not the earlier one
+            assert_eq!(fmi2SetDebugLogging(c, 1, 0, ptr::null()), OK);
+            assert_eq!(fmi2Reset(c), OK);
+            let got = categories(&log.take());
+            assert!(
+                got.contains(&"logCalls".to_string()) && got.contains(&"logEvents".to_string()),
+                "{got:?}"
+            );
+            fmi2FreeInstance(c);
+        }
+    }
+
     #[test]
     fn statuses() {
         let log = Log::default();
@@ -1594,8 +1765,8 @@ mod tests {
             assert_eq!(fmi2SetFMUstate(c, ptr::null_mut()), ERROR);
             let mut g = garbage;
             assert_eq!(fmi2GetFMUstate(c, &mut g), ERROR, "non-NULL and not ours");
-            // the fmusim bug: the state itself where its address is expected
-            assert_eq!(fmi2FreeFMUstate(c, s.cast()), ERROR);
+            // the state itself where its address is expected
+            assert_eq!(fmi2GetFMUstate(c, s.cast()), ERROR);
             assert!(log.errors().iter().any(|m| m.contains("where the address")));
             // serialization: size, too small a buffer, exact round trip
             let mut size = 0;
@@ -1620,7 +1791,7 @@ mod tests {
             buf[size / 2] ^= 4;
             assert_eq!(fmi2DeSerializeFMUstate(c, buf.as_ptr(), size, &mut d), OK);
             assert!(!d.is_null() && d != s);
-            assert_eq!(*d.cast::<ModelData>(), *s.cast::<ModelData>());
+            assert_eq!(*held(d), *held(s));
             assert_eq!(inst(c).states.len(), 2);
             // free: sets NULL; NULL again is ignored; a freed handle is unknown
             let freed = s;
@@ -1637,17 +1808,17 @@ mod tests {
 
     /// Regression (issue 6): fmi2GetFMUstate and fmi2DeSerializeFMUstate given a handle where
     /// the address of one is expected returned fmi2OK and wrote a new handle into the state's
-    /// first bytes (when they happened to be zero), corrupting it. All three functions that
-    /// take an `fmi2FMUstate*` now refuse it and touch nothing.
+    /// first bytes (when they happened to be zero), corrupting it. Both now refuse it and touch
+    /// nothing (fmi2FreeFMUstate frees it: see the next test).
     #[test]
-    fn a_state_passed_as_its_own_address_is_refused_everywhere() {
+    fn a_state_passed_as_its_own_address_is_refused_where_it_would_be_written() {
         let log = Log::default();
         let c = running(&log);
         // SAFETY: valid instance; the misused pointer is a live handle, refused before use.
         unsafe {
             let mut s: fmi2FMUstate = ptr::null_mut();
             assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
-            let before = (*s.cast::<ModelData>()).clone();
+            let before = held(s).clone();
             let mut size = 0;
             assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut size), OK);
             let mut blob = vec![0 as fmi2Byte; size];
@@ -1658,15 +1829,129 @@ mod tests {
                 fmi2DeSerializeFMUstate(c, blob.as_ptr(), size, s.cast()),
                 ERROR
             );
-            assert_eq!(fmi2FreeFMUstate(c, s.cast()), ERROR);
             let errors = log.errors();
-            assert_eq!(errors.len(), 3, "{errors:?}");
+            assert_eq!(errors.len(), 2, "{errors:?}");
             assert!(errors.iter().all(|m| m.contains("where the address")));
-            assert_eq!(*s.cast::<ModelData>(), before, "the state is untouched");
+            assert_eq!(*held(s), before, "the state is untouched");
             assert_eq!(inst(c).states.len(), 1, "no handle was issued");
             assert_eq!(fmi2SetFMUstate(c, s), OK);
             assert_eq!(fmi2FreeFMUstate(c, &mut s), OK);
             fmi2FreeInstance(c);
+        }
+    }
+
+    /// Issue 13: the C fmusim of Reference-FMUs v0.0.39 calls fmi2FreeFMUstate(c, state)
+    /// instead of fmi2FreeFMUstate(c, &state). A live state of this instance passed so is
+    /// freed, with fmi2Warning and a message; anything else that is not the address of a
+    /// variable holding one of this instance's handles is still refused.
+    #[test]
+    fn fmusim_frees_a_state_passed_as_itself() {
+        let (log, log_b) = (Log::default(), Log::default());
+        let (c, b) = (running(&log), running(&log_b));
+        // SAFETY: valid instances; the pointers passed are NULL, locals, or live handles of
+        // either instance, recognized before any write.
+        unsafe {
+            let mut s: fmi2FMUstate = ptr::null_mut();
+            let mut t: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut s), OK);
+            assert_eq!(fmi2GetFMUstate(c, &mut t), OK);
+            let mut sb: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(b, &mut sb), OK);
+            let warnings = [c"logStatusWarning".as_ptr()];
+            assert_eq!(fmi2SetDebugLogging(c, 1, 1, warnings.as_ptr()), OK);
+            log.take();
+            // the fmusim call
+            assert_eq!(fmi2FreeFMUstate(c, s.cast()), WARNING);
+            let all = log.take();
+            assert_eq!(all.len(), 1, "{all:?}");
+            let (status, category, message) = &all[0];
+            assert_eq!((*status, category.as_str()), (WARNING, "logStatusWarning"));
+            assert!(
+                message.contains("was given the FMU state")
+                    && message.contains("itself instead of its address")
+                    && message.contains("freed it anyway"),
+                "{message}"
+            );
+            assert!(
+                message.contains(&format!("{s:p}")),
+                "names the state: {message}"
+            );
+            assert_eq!(inst(c).states.len(), 1, "s is freed, t is not");
+            // s is gone: neither form of a second free, nor any other use, accepts it
+            assert_eq!(fmi2SetFMUstate(c, s), ERROR);
+            let mut var = s;
+            assert_eq!(fmi2FreeFMUstate(c, &mut var), ERROR);
+            assert_eq!(var, s, "a refused free leaves the variable");
+            let errors = log.errors();
+            assert_eq!(errors.len(), 2, "{errors:?}");
+            assert!(errors
+                .iter()
+                .all(|m| m.contains("was not issued by this instance")));
+            // still refused: a handle of another instance, as the value of the variable or
+            // passed itself; a garbage value in the variable; NULL
+            let mut foreign = sb;
+            assert_eq!(fmi2FreeFMUstate(c, &mut foreign), ERROR);
+            assert_eq!(fmi2FreeFMUstate(c, sb.cast()), ERROR);
+            let mut local = [0x5a5a_5a5a_5a5a_5a5a_u64; 4];
+            let mut garbage: fmi2FMUstate = local.as_mut_ptr().cast();
+            assert_eq!(fmi2FreeFMUstate(c, &mut garbage), ERROR);
+            assert_eq!(fmi2FreeFMUstate(c, ptr::null_mut()), ERROR);
+            assert_eq!(log.errors().len(), 4);
+            assert_eq!(local, [0x5a5a_5a5a_5a5a_5a5a_u64; 4]);
+            assert_eq!(inst(c).states.len(), 1);
+            assert_eq!(inst(b).states.len(), 1, "b's state is still there");
+            assert_eq!(fmi2SetFMUstate(b, sb), OK);
+            // the state passed itself while logging is off: freed, fmi2Warning, no message
+            assert_eq!(fmi2SetDebugLogging(c, 0, 0, ptr::null()), OK);
+            assert_eq!(fmi2FreeFMUstate(c, t.cast()), WARNING);
+            assert!(log.take().is_empty());
+            assert!(inst(c).states.is_empty());
+            fmi2FreeInstance(c);
+            fmi2FreeInstance(b);
+        }
+    }
+
+    /// A state of another instance passed where the address of a handle is expected: it is
+    /// not in this instance's registry, so it is read as the master's variable, which gives the
+    /// state's tag (never NULL, never a handle): all three functions refuse it and touch
+    /// nothing, in either instance.
+    #[test]
+    fn a_state_of_another_instance_passed_as_an_address_is_refused_everywhere() {
+        let (log_a, log_b) = (Log::default(), Log::default());
+        let (a, b) = (running(&log_a), running(&log_b));
+        // SAFETY: valid instances; the misused pointer is a live handle of b, of which a reads
+        // only the tag.
+        unsafe {
+            let mut sb: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(b, &mut sb), OK);
+            let before = held(sb).clone();
+            let mut size = 0;
+            assert_eq!(fmi2SerializedFMUstateSize(b, sb, &mut size), OK);
+            let mut blob = vec![0 as fmi2Byte; size];
+            assert_eq!(fmi2SerializeFMUstate(b, sb, blob.as_mut_ptr(), size), OK);
+            log_a.take();
+            assert_eq!(fmi2GetFMUstate(a, sb.cast()), ERROR);
+            assert_eq!(
+                fmi2DeSerializeFMUstate(a, blob.as_ptr(), size, sb.cast()),
+                ERROR
+            );
+            assert_eq!(fmi2FreeFMUstate(a, sb.cast()), ERROR);
+            let errors = log_a.errors();
+            assert_eq!(errors.len(), 3, "{errors:?}");
+            assert!(
+                errors
+                    .iter()
+                    .all(|m| m.contains("points to an FMU state (of another instance?)")),
+                "{errors:?}"
+            );
+            assert_eq!(*held(sb), before, "b's state is untouched");
+            assert!(inst(a).states.is_empty(), "a issued nothing");
+            assert_eq!(inst(b).states.len(), 1);
+            assert!(log_b.errors().is_empty());
+            assert_eq!(fmi2SetFMUstate(b, sb), OK);
+            assert_eq!(fmi2FreeFMUstate(b, &mut sb), OK);
+            fmi2FreeInstance(a);
+            fmi2FreeInstance(b);
         }
     }
 
