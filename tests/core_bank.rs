@@ -207,3 +207,48 @@ fn the_inverse_model_predicts_the_next_sample() {
         assert!(worst < 1e-12, "{}: {worst}", model.name());
     }
 }
+
+/// The broadband scenario (several sines, voltage steps; `scenario::broadband`): the bank
+/// fits the damper better than the paper's identifier on both presets (model.md §7 measured
+/// 6.1 % and 11.6 % for the bank on a broadband run of its own).
+#[test]
+fn broadband_scenario_bank_beats_the_paper_identifier() {
+    for preset in Preset::ALL {
+        let nrmse = |model| {
+            let config = Config {
+                plant: preset.parameters(),
+                identifier_model: model,
+                ..Config::default()
+            };
+            let (_, sim) = scenario::run_broadband(config, 1e-3).unwrap();
+            sim.error_window().unwrap().nrmse()
+        };
+        let (paper, bank) = (nrmse(IdentifierModel::Paper), nrmse(IdentifierModel::Bank));
+        println!(
+            "{preset}: bank {:.2} %, paper {:.2} %",
+            100.0 * bank,
+            100.0 * paper
+        );
+        assert!(
+            bank < 0.8 * paper && bank < 0.1,
+            "{preset}: bank {bank}, paper {paper}"
+        );
+    }
+}
+
+/// The scenario is what its documentation says: 20 s, |x| ≤ 2 cm, voltage levels in
+/// [0, 2.25) V held for 0.5 s each.
+#[test]
+fn broadband_scenario_is_as_documented() {
+    use scenario::broadband;
+    let times = scenario::time_grid(broadband::DURATION, 1e-3);
+    let mut levels = std::collections::BTreeSet::new();
+    for &t in &times {
+        let i = broadband::inputs(t);
+        assert!(i.x.abs() <= 0.02 && i.xdot.abs() <= 0.4, "{t}");
+        assert!((0.0..2.25).contains(&i.v));
+        assert_eq!(i.v, broadband::inputs((t / 0.5).floor() * 0.5).v);
+        levels.insert(i.v.to_bits());
+    }
+    assert_eq!(levels.len(), 41);
+}

@@ -12,7 +12,7 @@ const USAGE: &str = "\
 mrdamper: MR damper (Spencer Bouc-Wen) with online LuGre identification (Alvarez & Jimenez 2002)
 
 USAGE:
-  mrdamper simulate --scenario paper-exp1|paper-exp2 [OPTIONS]
+  mrdamper simulate --scenario paper-exp1|paper-exp2|broadband [OPTIONS]
   mrdamper simulate --inputs FILE.csv [OPTIONS]      columns time,x,xdot,v[,F_measured]
   mrdamper identify --data FILE.csv [OPTIONS]        columns time,x,xdot,v,F
   mrdamper presets                                   the plant parameter sets as JSON (SI)
@@ -423,9 +423,27 @@ fn run(options: Options) -> Result<(), String> {
                 print_summary("paper-exp2", rows.last().unwrap(), &labelled, &sim);
             }
         }
+        Mode::Scenario(name) if name == "broadband" => {
+            let times = scenario::time_grid(scenario::broadband::DURATION, options.step);
+            let mut sim = Simulation::new(config, 0.0, scenario::broadband::inputs(0.0))
+                .map_err(|e| e.to_string())?;
+            let (from, to) = scenario::broadband::NRMSE_WINDOW;
+            sim.track_error(from, to);
+            let mut progress = Progress::new(quiet, "broadband");
+            let last = drive(
+                &mut sim,
+                &times,
+                |_, t| scenario::broadband::inputs(t),
+                &mut out,
+                &mut progress,
+            )?;
+            if !quiet {
+                print_summary("broadband", &last, &window_label(&sim), &sim);
+            }
+        }
         Mode::Scenario(other) => {
             return Err(format!(
-                "unknown scenario `{other}` (paper-exp1, paper-exp2)"
+                "unknown scenario `{other}` (paper-exp1, paper-exp2, broadband)"
             ))
         }
         Mode::Inputs(path) | Mode::Identify(path) => {

@@ -63,6 +63,59 @@ pub mod paper_exp2 {
     }
 }
 
+/// A broadband scenario beyond the paper (docs/results.md): five sines in the displacement at
+/// incommensurate frequencies and voltage steps that do not follow the motion, so that an
+/// identified model must fit the damper over a range of strokes, speeds and voltages at once,
+/// not one periodic orbit.
+///
+/// - x(t) = Σ_k a·sin(2π·f_k·t + φ_k), a = 4 mm, f = 0.7, 1.9, 3.1, 4.3, 6.1 Hz,
+///   φ = 0, 1.3, 2.9, 4.1, 5.3 rad (|x| ≤ 2 cm, |ẋ| ≤ 0.4 m/s); ẋ its derivative.
+/// - v(t) = 2.25·frac(⌊t/0.5⌋·g) V, g = (√5 − 1)/2: a new level in [0, 2.25) V every 0.5 s,
+///   equidistributed (the golden-ratio sequence), the same in any language.
+/// - 20 s; the NRMSE window is 5-20 s.
+pub mod broadband {
+    use super::*;
+    /// Duration, s.
+    pub const DURATION: f64 = 20.0;
+    /// NRMSE window, s.
+    pub const NRMSE_WINDOW: (f64, f64) = (5.0, 20.0);
+    /// Amplitude of each sine, m.
+    pub const AMPLITUDE: f64 = 0.004;
+    /// Frequencies, Hz.
+    pub const FREQUENCIES: [f64; 5] = [0.7, 1.9, 3.1, 4.3, 6.1];
+    /// Phases, rad.
+    pub const PHASES: [f64; 5] = [0.0, 1.3, 2.9, 4.1, 5.3];
+    /// Duration of each voltage level, s.
+    pub const VOLTAGE_HOLD: f64 = 0.5;
+    /// Largest voltage, V.
+    pub const VOLTAGE_MAX: f64 = 2.25;
+
+    /// The voltage level at time t.
+    pub fn voltage(t: f64) -> f64 {
+        let golden = (5.0_f64.sqrt() - 1.0) / 2.0;
+        let k = (t / VOLTAGE_HOLD).floor();
+        let q = k * golden;
+        VOLTAGE_MAX * (q - q.floor())
+    }
+
+    /// The inputs at time t.
+    pub fn inputs(t: f64) -> Inputs {
+        let mut x = 0.0;
+        let mut xdot = 0.0;
+        for (f, phase) in FREQUENCIES.iter().zip(PHASES) {
+            let omega = 2.0 * PI * f;
+            x += AMPLITUDE * (omega * t + phase).sin();
+            xdot += AMPLITUDE * omega * (omega * t + phase).cos();
+        }
+        Inputs {
+            x,
+            xdot,
+            v: voltage(t),
+            f_measured: 0.0,
+        }
+    }
+}
+
 /// One row of a run: the time, the inputs set at that time and the outputs read right after.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Row {
@@ -119,6 +172,22 @@ pub fn run_paper_exp1(
         &mut sim,
         &times,
         |_, t| paper_exp1::inputs(t),
+        |r| rows.push(*r),
+    )?;
+    Ok((rows, sim))
+}
+
+/// Runs the [`broadband`] scenario on a grid of step `step` (tracking its NRMSE window).
+pub fn run_broadband(config: Config, step: f64) -> Result<(Vec<Row>, Simulation), SimulationError> {
+    let times = time_grid(broadband::DURATION, step);
+    let mut sim = Simulation::new(config, times[0], broadband::inputs(times[0]))?;
+    let (from, to) = broadband::NRMSE_WINDOW;
+    sim.track_error(from, to);
+    let mut rows = Vec::with_capacity(times.len());
+    run(
+        &mut sim,
+        &times,
+        |_, t| broadband::inputs(t),
         |r| rows.push(*r),
     )?;
     Ok((rows, sim))
