@@ -263,14 +263,15 @@ def main(argv=None) -> int:
     jpath.write_text(json.dumps(res, indent=2) + "\n")
     (out / "building.md").write_text(markdown(res))
     if not args.no_figures:
-        from mrdamper_fmu import plots
+        from mrdamper_fmu import building_plots as bp
+        from mrdamper_fmu.plots import save
 
-        plots.save(plots.fig_building_peaks({c: res["cases"][c] for c in runs}), out / "building_peaks.png")
-        plots.save(plots.fig_building_histories(runs), out / "building_histories.png")
+        save(bp.fig_building_peaks({c: res["cases"][c] for c in runs}), out / "building_peaks.png")
+        save(bp.fig_building_histories(runs), out / "building_histories.png")
         theta_case = "semi-active" if "semi-active" in runs else next((c for c in runs if "F" in runs[c]), None)
         if theta_case:
-            plots.save(plots.fig_building_theta(runs[theta_case], theta_case), out / "building_theta.png")
-        plots.save(plots.fig_building_loops(runs), out / "building_damper.png")
+            save(bp.fig_building_theta(runs[theta_case], theta_case), out / "building_theta.png")
+        save(bp.fig_building_loops(runs), out / "building_damper.png")
     print(f"wrote {jpath}, {out / 'building.md'}" + ("" if args.no_figures else " and building_*.png"))
     failed = [k for k, v in res.get("checks", {}).items() if not v["passed"]]
     if failed:
