@@ -1,10 +1,20 @@
 //! The identifier under hostile data (issue 6, item 2): no excitation, constant voltage,
 //! voltage steps, sign flips, a measured force with outliers, spikes, dropouts and noise.
 //! Required everywhere: θ̂ and P finite, P positive definite; after the excitation returns the
-//! estimate recovers.
+//! estimate recovers. Each case runs for both identifier models (the paper's and the observer
+//! bank of model.md §7).
 
+use mrdamper::model::bank::{IdentifierModel, TERMS};
 use mrdamper::model::scenario::{self, paper_exp1, Row};
 use mrdamper::model::{Config, ForceSource, Inputs, Simulation};
+
+/// The observer bank with otherwise default settings.
+fn bank() -> Config {
+    Config {
+        identifier_model: IdentifierModel::Bank,
+        ..Config::default()
+    }
+}
 
 /// A small deterministic generator (xorshift64*), so the tests need no dependency.
 struct Random(u64);
@@ -42,10 +52,25 @@ fn assert_healthy(sim: &Simulation, what: &str) {
         p.cholesky().is_some(),
         "{what}: P not positive definite: {p}"
     );
+    if let Some(bank) = sim.bank() {
+        assert!(
+            bank.theta_scaled.iter().all(|v| v.is_finite()),
+            "{what}: bank θ̂"
+        );
+        let p = bank.covariance;
+        assert!(p.iter().all(|v| v.is_finite()), "{what}: bank P not finite");
+        assert_eq!(p, p.transpose(), "{what}: bank P not symmetric");
+        assert!(
+            p.cholesky().is_some(),
+            "{what}: bank P not positive definite"
+        );
+        // the cap acts on updates: an update that cannot meet it is skipped, so P(0) may stand
+        let b = &sim.config().bank;
+        let bound = b.covariance_trace_max.max(TERMS as f64 * b.p0);
+        assert!(p.trace() <= bound * (1.0 + 1e-12), "{what}: bank trace cap");
+    }
     let o = sim.outputs();
-    for v in [
-        o.f, o.f_hat, o.f_error, o.sigma0, o.sigma1, o.a0, o.a1, o.z_hat,
-    ] {
+    for v in o.values() {
         assert!(v.is_finite(), "{what}: {o:?}");
     }
 }
@@ -142,16 +167,17 @@ fn one_hour_at_rest_keeps_p_bounded() {
     // 1 h at 10 ms communication steps (the identifier still samples every 1 ms).
     let times = scenario::time_grid(3600.0, 1e-2);
     for excitation_min in [1.0, 0.0] {
-        let mut config = Config::default();
-        config.identifier.excitation_min = excitation_min;
-        let mut sim = Simulation::new(config, 0.0, Inputs::default()).unwrap();
-        scenario::run(&mut sim, &times, |_, _| Inputs::default(), |_| {}).unwrap();
-        assert_healthy(&sim, "1 h at rest");
-        let p = sim.identifier().covariance;
-        let normalized: f64 = (0..4)
-            .map(|i| p[(i, i)] / config.identifier.p0_diagonal[i])
-            .sum();
-        assert!(normalized <= config.identifier.covariance_trace_max * (1.0 + 1e-12));
+        for mut config in [Config::default(), bank()] {
+            config.identifier.excitation_min = excitation_min;
+            let mut sim = Simulation::new(config, 0.0, Inputs::default()).unwrap();
+            scenario::run(&mut sim, &times, |_, _| Inputs::default(), |_| {}).unwrap();
+            assert_healthy(&sim, "1 h at rest");
+            let p = sim.identifier().covariance;
+            let normalized: f64 = (0..4)
+                .map(|i| p[(i, i)] / config.identifier.p0_diagonal[i])
+                .sum();
+            assert!(normalized <= config.identifier.covariance_trace_max * (1.0 + 1e-12));
+        }
     }
 }
 
@@ -179,8 +205,10 @@ fn constant_voltage_voltage_steps_and_sign_flips() {
         }),
     ];
     for (what, inputs) in cases {
-        let (sim, _) = run(Config::default(), 20.0, inputs);
-        assert_healthy(&sim, what);
+        for config in [Config::default(), bank()] {
+            let (sim, _) = run(config, 20.0, inputs);
+            assert_healthy(&sim, &format!("{what}, {}", config.identifier_model.name()));
+        }
     }
 }
 
@@ -241,11 +269,18 @@ fn measured_force_with_noise_outliers_spikes_and_dropouts() {
 /// non-positive (or θ̂, P non-finite) is now skipped: P stays positive definite.
 #[test]
 fn tiny_trace_cap_never_leaves_a_state_that_cannot_be_restored() {
-    for cap in [5e-324, 1e-300, 1e-20] {
-        let mut config = Config::default();
+    for (cap, model) in [5e-324, 1e-300, 1e-20]
+        .into_iter()
+        .flat_map(|cap| IdentifierModel::ALL.map(|m| (cap, m)))
+    {
+        let mut config = Config {
+            identifier_model: model,
+            ..Config::default()
+        };
         config.identifier.covariance_trace_max = cap;
+        config.bank.covariance_trace_max = cap;
         let (sim, _) = run(config, 2.0, |_, t| paper_exp1::inputs(t));
-        let what = format!("covariance_trace_max = {cap:e}");
+        let what = format!("covariance_trace_max = {cap:e}, {}", model.name());
         assert_healthy(&sim, &what);
         assert!(sim.check_consistent().is_ok(), "{what}");
         // the snapshot of the run restores
@@ -253,4 +288,86 @@ fn tiny_trace_cap_never_leaves_a_state_that_cannot_be_restored() {
             postcard::from_bytes(&postcard::to_allocvec(&sim).unwrap()).unwrap();
         assert!(restored.check_consistent().is_ok(), "{what}: restored");
     }
+}
+
+/// The bank after 20 s at rest: the dead zone holds θ̂ and P (the constant and x terms never
+/// vanish, so it is taken on the terms with a factor ẋ), and the fit right after the pause is
+/// as good as before it.
+#[test]
+fn bank_recovers_at_once_after_20_s_without_excitation() {
+    let (sim, rows) = run(bank(), 60.0, pause_inputs);
+    assert_healthy(&sim, "bank, dead zone on");
+    let (_, _, dead_zone) = sim.sample_counts();
+    assert!(dead_zone >= 19_999, "{dead_zone}");
+    let before = nrmse(&rows, 25.0, 30.0);
+    let first_second = nrmse(&rows, 50.0, 51.0);
+    println!("bank: NRMSE before {before:.4}, first second after {first_second:.4}");
+    assert!(
+        first_second <= 2.0 * before + 0.005,
+        "{first_second} vs {before}"
+    );
+    // θ̂ as it was before the pause
+    let at = |t: f64| {
+        rows.iter()
+            .find(|r| r.time >= t)
+            .unwrap()
+            .outputs
+            .bank_theta
+    };
+    let (a, b) = (at(30.0), at(50.0));
+    for k in 0..TERMS {
+        assert!(
+            (a[k] - b[k]).abs() <= 1e-12 * a[k].abs(),
+            "term {k}: {} → {}",
+            a[k],
+            b[k]
+        );
+    }
+}
+
+/// The bank from a hostile measured force: noise, outliers, spikes and dropouts (as above).
+#[test]
+fn bank_with_a_hostile_measured_force() {
+    let (_, clean_rows) = run(bank(), 36.0, |_, t| paper_exp1::inputs(t));
+    let rms = (clean_rows
+        .iter()
+        .map(|r| r.outputs.f * r.outputs.f)
+        .sum::<f64>()
+        / clean_rows.len() as f64)
+        .sqrt();
+    let mut rng = Random(0x1234_5678_9abc_def1);
+    let mut dropouts = 0;
+    let measured: Vec<f64> = clean_rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let u = rng.next();
+            if u < 0.01 {
+                dropouts += 1;
+                f64::NAN
+            } else if u < 0.015 {
+                r.outputs.f + 10.0 * rms * if rng.next() < 0.5 { -1.0 } else { 1.0 }
+            } else if k % 5000 < 3 {
+                r.outputs.f + 5.0 * rms
+            } else {
+                r.outputs.f + 0.02 * rms * rng.normal()
+            }
+        })
+        .collect();
+    let mut config = bank();
+    config.identifier.source = ForceSource::Measured;
+    let (sim, rows) = run(config, 36.0, |k, t| Inputs {
+        f_measured: measured[k],
+        ..paper_exp1::inputs(t)
+    });
+    assert_healthy(&sim, "bank, hostile measured force");
+    assert_eq!(sim.sample_counts().1, dropouts);
+    let (mut e, mut n) = (0.0, 0.0);
+    for (r, c) in rows.iter().zip(&clean_rows).skip(6000) {
+        e += (r.outputs.f_hat - c.outputs.f_hat - c.outputs.f_error).powi(2);
+        n += (c.outputs.f_hat + c.outputs.f_error).powi(2);
+    }
+    let nrmse_clean = (e / n).sqrt();
+    println!("bank, hostile measured force: NRMSE against the clean force {nrmse_clean:.4}");
+    assert!(nrmse_clean < 0.15, "{nrmse_clean}");
 }

@@ -92,6 +92,7 @@ fn assert_coverage(stats: &Stats) {
     assert!(stats.rejected > 1000, "{stats:?}");
     assert!(stats.failed > 0, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
+    assert!(stats.bank_steps_ok > 100, "{stats:?}");
     assert!(stats.handles_issued > 100, "{stats:?}");
     assert!(stats.blobs_accepted > 10, "{stats:?}");
 }

@@ -170,9 +170,19 @@ impl Master {
 }
 
 fn running(api: &Api, sink: &Sink, logging_on: bool) -> fmi2Component {
+    running_with(api, sink, logging_on, 1)
+}
+
+/// A running instance with `identifier_model` = `model` (1 = paper, 2 = the observer bank).
+fn running_with(api: &Api, sink: &Sink, logging_on: bool, model: i32) -> fmi2Component {
     let c = instantiate(api, "memory", sink, logging_on);
-    // SAFETY: a live instance.
+    // SAFETY: a live instance, one-element arrays.
     unsafe {
+        let model_vr = [vr("identifier_model")];
+        assert_eq!(
+            ffi!(api.set_integer)(c, model_vr.as_ptr(), 1, [model].as_ptr()),
+            OK
+        );
         assert_eq!(ffi!(api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
         assert_eq!(ffi!(api.enter_initialization_mode)(c), OK);
         assert_eq!(ffi!(api.exit_initialization_mode)(c), OK);
@@ -188,9 +198,15 @@ fn allocations_during(f: impl FnOnce()) -> u64 {
 }
 
 fn per_step_path_allocates_nothing(logging_on: bool, untriggered_only: bool) {
+    for model in [1, 2] {
+        per_step_path_allocates_nothing_with(logging_on, untriggered_only, model);
+    }
+}
+
+fn per_step_path_allocates_nothing_with(logging_on: bool, untriggered_only: bool, model: i32) {
     let api = Api::linked();
     let sink = Sink::new("memory");
-    let c = running(&api, &sink, logging_on);
+    let c = running_with(&api, &sink, logging_on, model);
     if untriggered_only {
         // logging on, but only for warnings and errors, which the normal path does not trigger
         let cats = [c"logEvents".as_ptr(), c"logCalls".as_ptr()];
@@ -215,7 +231,8 @@ fn per_step_path_allocates_nothing(logging_on: bool, untriggered_only: bool) {
     assert_eq!(sink.errors.get(), 0);
     assert_eq!(
         allocations, 0,
-        "{allocations} heap allocations in {n} communication steps (logging on: {logging_on})"
+        "{allocations} heap allocations in {n} communication steps (logging on: {logging_on}, \
+         identifier_model {model})"
     );
     // SAFETY: a live instance, freed once.
     unsafe { ffi!(api.free_instance)(c) };
@@ -263,6 +280,12 @@ fn the_counter_sees_the_fmus_allocations() {
 /// simulated time (scripts/sanitize does).
 #[test]
 fn one_simulated_hour_at_1_ms_allocates_nothing_after_the_first_step() {
+    for model in [1, 2] {
+        long_run_allocates_nothing(model);
+    }
+}
+
+fn long_run_allocates_nothing(model: i32) {
     let seconds: f64 = std::env::var("MRDAMPER_LONG_RUN_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -270,7 +293,7 @@ fn one_simulated_hour_at_1_ms_allocates_nothing_after_the_first_step() {
     let api = Api::linked();
     let sink = Sink::new("memory");
     let before_instance = alloc::counts();
-    let c = running(&api, &sink, false);
+    let c = running_with(&api, &sink, false, model);
     let mut master = Master::new(api, c);
     let h = 1e-3;
     let steps = (seconds / h).round() as u64;
@@ -296,8 +319,9 @@ fn one_simulated_hour_at_1_ms_allocates_nothing_after_the_first_step() {
     // before printing: the captured output is heap memory of this thread too
     let after_free = alloc::counts().live_bytes;
     println!(
-        "{steps} steps ({seconds} s simulated) in {elapsed:.1} s, {:.2} µs per communication \
-         step; instance + its master's buffers hold {held} bytes; max |F| = {max_abs_f:.1} N",
+        "identifier_model {model}: {steps} steps ({seconds} s simulated) in {elapsed:.1} s, \
+         {:.2} µs per communication step; instance + its master's buffers hold {held} bytes; \
+         max |F| = {max_abs_f:.1} N",
         elapsed / steps as f64 * 1e6
     );
     assert_eq!(bad, 0);

@@ -416,7 +416,7 @@ fn get_input(inputs: &Inputs, i: InputVar) -> f64 {
 
 /// The value of output `v` of a run: only what is asked for is computed (F by Eq. 1c, the
 /// rest are stored values).
-#[inline]
+#[inline(always)]
 fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
     let id = sim.identifier();
     match v {
@@ -432,6 +432,16 @@ fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
         OutputVar::Z => sim.plant_state().z,
         OutputVar::Y => sim.plant_state().y,
         OutputVar::U => sim.plant_state().u,
+        other => derived_output_of(sim, other),
+    }
+}
+
+/// The outputs computed from several stored values (the bank's θ̂ in physical units, the
+/// sliding values, the inverse model): out of line, so that the stored ones above stay a
+/// short inlined match on the per-step path.
+#[inline(never)]
+fn derived_output_of(sim: &Simulation, v: OutputVar) -> f64 {
+    match v {
         OutputVar::BankTheta(i) => sim.bank_theta().map_or(0.0, |theta| theta[i]),
         OutputVar::YieldForce => sim.recovered_sliding().yield_force,
         OutputVar::PostYieldDamping => sim.recovered_sliding().post_yield_damping,
@@ -439,6 +449,7 @@ fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
         OutputVar::ForceOffset => sim.recovered_sliding().force_offset,
         OutputVar::FHatV0 => sim.inverse_model().f_hat_v0,
         OutputVar::DFHatDv => sim.inverse_model().df_hat_dv,
+        _ => unreachable!("a stored output: output_of answers it"),
     }
 }
 

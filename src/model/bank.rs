@@ -224,9 +224,6 @@ pub struct BankIdentifier {
     pub dead_zone_samples: u64,
 }
 
-/// Bits of an f64's exponent: all set for ±∞ and NaN.
-const EXPONENT_BITS: u64 = 0x7ff0_0000_0000_0000;
-
 impl BankIdentifier {
     /// The state at `t_start`: ẑ_j = 0, θ̂ = θ̂(0), P = P0·I.
     pub fn new(settings: &BankSettings) -> Self {
@@ -318,36 +315,49 @@ impl BankIdentifier {
         let gain = pu / denominator;
         let theta = self.theta_scaled + gain * error;
         // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as
-        // (P_ij − (q_i·q_j)/d)/λ: q_i·q_j = q_j·q_i exactly, so P stays exactly symmetric
-        // while every column is computed the same (vectorizable) way.
+        // (P_ij − (q_i·q_j)/d)·f: q_i·q_j = q_j·q_i exactly, so P stays exactly symmetric
+        // while every column is computed the same (vectorizable) way. The new diagonal comes
+        // first: it decides the trace cap (model.md §7; without excitation P grows as λ^(−k)),
+        // folded into the factor f, and whether the update is representable at all.
         let inverse_denominator = 1.0 / denominator;
-        let inverse_lambda = 1.0 / lambda;
-        let mut p = self.covariance;
         let q = pu.as_slice();
-        let mut non_finite = false;
-        for (j, column) in p.as_mut_slice().chunks_exact_mut(TERMS).enumerate() {
+        let mut trace = 0.0;
+        let mut diagonal_ok = true;
+        for (i, &qi) in q.iter().enumerate() {
+            let d = (self.covariance[(i, i)] - qi * qi * inverse_denominator) / lambda;
+            trace += d;
+            diagonal_ok &= d > 0.0 && d <= f64::MAX;
+        }
+        let factor = if trace > settings.covariance_trace_max {
+            settings.covariance_trace_max / trace / lambda
+        } else {
+            1.0 / lambda
+        };
+        // Kept only if representable: θ̂ finite, and P's new diagonal finite and positive
+        // after the cap (rounding or a tiny cap can break the latter); otherwise the last
+        // good P stays. A finite positive diagonal bounds the rest: |q_i·q_j| ≤ max(q_i², q_j²),
+        // and P_ij was finite.
+        let representable = diagonal_ok
+            && theta.iter().all(|v| v.is_finite())
+            && (0..TERMS).all(|i| {
+                let d = (self.covariance[(i, i)] - q[i] * q[i] * inverse_denominator) * factor;
+                d > 0.0 && d <= f64::MAX
+            });
+        if !representable {
+            self.skipped_samples += 1;
+            return;
+        }
+        self.theta_scaled = theta;
+        for (j, column) in self
+            .covariance
+            .as_mut_slice()
+            .chunks_exact_mut(TERMS)
+            .enumerate()
+        {
             let qj = q[j];
             for (pij, &qi) in column.iter_mut().zip(q) {
-                let value = (*pij - qi * qj * inverse_denominator) * inverse_lambda;
-                non_finite |= value.to_bits() & EXPONENT_BITS == EXPONENT_BITS;
-                *pij = value;
+                *pij = (*pij - qi * qj * inverse_denominator) * factor;
             }
-        }
-        // Trace cap (model.md §7): without excitation P grows as λ^(−k).
-        let trace = p.trace();
-        if trace > settings.covariance_trace_max {
-            p *= settings.covariance_trace_max / trace;
-        }
-        // Kept only if representable: θ̂ and P finite, P's diagonal positive (rounding or a
-        // tiny cap can break the latter); otherwise the last good P stays.
-        let representable = !non_finite
-            && theta.iter().all(|v| v.is_finite())
-            && (0..TERMS).all(|i| p[(i, i)] > 0.0);
-        if representable {
-            self.theta_scaled = theta;
-            self.covariance = p;
-        } else {
-            self.skipped_samples += 1;
         }
     }
 

@@ -444,6 +444,17 @@ impl ErrorWindow {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Simulation {
     config: Config,
+    run: Run,
+    /// The observer bank's state, present exactly when the configuration selects it. Kept
+    /// apart from [`Run`] so that the per-step rollback copy of a paper-identifier run stays
+    /// small (the bank's covariance alone is 3.2 kB).
+    bank: Option<BankIdentifier>,
+}
+
+/// What a step changes, but the bank's state: the per-step rollback copy. Serialized as if its
+/// fields were [`Simulation`]'s (postcard writes a nested struct's fields in line).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Run {
     t_start: f64,
     time: f64,
     inputs: Inputs,
@@ -457,8 +468,6 @@ pub struct Simulation {
     warnings: Warnings,
     negative_voltage_reported: bool,
     error_window: Option<ErrorWindow>,
-    /// The observer bank's state, present exactly when the configuration selects it.
-    bank: Option<BankIdentifier>,
     /// The (non-negative) voltage of the latest identifier sample, `None` before the first.
     sample_voltage: Option<f64>,
 }
@@ -487,8 +496,7 @@ impl From<SimulationV1> for Simulation {
         // the current time, with the inputs of this step's start (exact when the
         // communication points are sample instants, as they are with the default step).
         let sample_voltage = (s.next_sample > 0).then(|| s.inputs.v.max(0.0));
-        Simulation {
-            config: s.config.into(),
+        let run = Run {
             t_start: s.t_start,
             time: s.time,
             inputs: s.inputs,
@@ -501,8 +509,12 @@ impl From<SimulationV1> for Simulation {
             warnings: s.warnings,
             negative_voltage_reported: s.negative_voltage_reported,
             error_window: s.error_window,
-            bank: None,
             sample_voltage,
+        };
+        Simulation {
+            config: s.config.into(),
+            run,
+            bank: None,
         }
     }
 }
@@ -572,10 +584,9 @@ impl Simulation {
     pub fn new(config: Config, t_start: f64, inputs: Inputs) -> Result<Self, SimulationError> {
         config.validate()?;
         check("startTime", t_start, "a finite time", |_| true)?;
-        let mut sim = Simulation {
+        let run = Run {
             integrator: PlantIntegrator::new(&config),
             identifier: Identifier::new(&config.identifier),
-            config,
             t_start,
             time: t_start,
             inputs: Inputs::default(),
@@ -586,12 +597,16 @@ impl Simulation {
             warnings: Warnings::default(),
             negative_voltage_reported: false,
             error_window: None,
-            bank: (config.identifier_model == IdentifierModel::Bank)
-                .then(|| BankIdentifier::new(&config.bank)),
             sample_voltage: None,
         };
+        let mut sim = Simulation {
+            config,
+            run,
+            bank: (config.identifier_model == IdentifierModel::Bank)
+                .then(|| BankIdentifier::new(&config.bank)),
+        };
         sim.set_inputs(inputs)?;
-        sim.plant = PlantState::initial(inputs.x);
+        sim.run.plant = PlantState::initial(inputs.x);
         Ok(sim)
     }
 
@@ -602,22 +617,22 @@ impl Simulation {
 
     /// Current time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.run.time
     }
 
     /// The inputs as they stand now (as set, or extended to the end of the last step).
     pub fn inputs(&self) -> Inputs {
-        self.inputs
+        self.run.inputs
     }
 
     /// Plant state.
     pub fn plant_state(&self) -> PlantState {
-        self.plant
+        self.run.plant
     }
 
     /// The paper identifier's state (θ̂, P, ẑ, …); at its start values when the bank runs.
     pub fn identifier(&self) -> &Identifier {
-        &self.identifier
+        &self.run.identifier
     }
 
     /// The observer bank's state, when the configuration selects it (model.md §7).
@@ -630,7 +645,7 @@ impl Simulation {
     pub fn f_hat(&self) -> f64 {
         self.bank
             .as_ref()
-            .map_or(self.identifier.f_hat, |b| b.f_hat)
+            .map_or(self.run.identifier.f_hat, |b| b.f_hat)
     }
 
     /// Target minus F̂ of the running identifier at the latest sample, N.
@@ -638,7 +653,7 @@ impl Simulation {
     pub fn f_error(&self) -> f64 {
         self.bank
             .as_ref()
-            .map_or(self.identifier.f_error, |b| b.f_error)
+            .map_or(self.run.identifier.f_error, |b| b.f_error)
     }
 
     /// The running identifier's samples: (processed, skipped, in the dead zone).
@@ -646,7 +661,7 @@ impl Simulation {
         match &self.bank {
             Some(b) => (b.samples, b.skipped_samples, b.dead_zone_samples),
             None => {
-                let id = &self.identifier;
+                let id = &self.run.identifier;
                 (id.samples, id.skipped_samples, id.dead_zone_samples)
             }
         }
@@ -665,7 +680,7 @@ impl Simulation {
 
     /// The voltage of the latest identifier sample (non-negative), `None` before the first.
     pub fn sample_voltage(&self) -> Option<f64> {
-        self.sample_voltage
+        self.run.sample_voltage
     }
 
     /// The inverse model at the current inputs x, ẋ, the observer state(s) at the current
@@ -673,28 +688,31 @@ impl Simulation {
     /// next sample makes when it falls at the current time.
     #[inline]
     pub fn inverse_model(&self) -> InverseModel {
-        let i = &self.inputs;
+        let i = &self.run.inputs;
         match &self.bank {
             Some(b) => b.inverse_model(&self.config.bank, i.x, i.xdot),
-            None => self.identifier.inverse_model(i.xdot),
+            None => self.run.identifier.inverse_model(i.xdot),
         }
     }
 
     /// Steady-sliding yield force, post-yield damping, stiffness and offset of the running
     /// identifier's model at the latest sample's voltage (all 0 before the first sample).
     pub fn recovered_sliding(&self) -> BankRecovered {
-        let Some(v) = self.sample_voltage else {
+        let Some(v) = self.run.sample_voltage else {
             return BankRecovered::default();
         };
         match &self.bank {
             Some(b) => b.recovered(&self.config.bank, v),
-            None => self.identifier.sliding_limits(&self.config.identifier, v),
+            None => self
+                .run
+                .identifier
+                .sliding_limits(&self.config.identifier, v),
         }
     }
 
     /// Work done by the plant integrator so far.
     pub fn integrator_stats(&self) -> IntegratorStats {
-        self.stats
+        self.run.stats
     }
 
     /// Every input within ±[`INPUT_LIMIT`], and finite except a NaN F_measured (a dropout).
@@ -748,11 +766,11 @@ impl Simulation {
         if !Self::inputs_acceptable(&inputs) {
             return Err(Self::input_error(inputs));
         }
-        if inputs.v < 0.0 && !self.negative_voltage_reported {
-            self.negative_voltage_reported = true;
-            self.warnings.negative_voltage = true;
+        if inputs.v < 0.0 && !self.run.negative_voltage_reported {
+            self.run.negative_voltage_reported = true;
+            self.run.warnings.negative_voltage = true;
         }
-        self.inputs = inputs;
+        self.run.inputs = inputs;
         Ok(())
     }
 
@@ -770,13 +788,13 @@ impl Simulation {
                 return Err(SimulationError::NonFiniteInput { name, value });
             }
         }
-        self.derivatives = derivatives;
+        self.run.derivatives = derivatives;
         Ok(())
     }
 
     /// The input derivatives that the next step will use.
     pub fn input_derivatives(&self) -> InputDerivatives {
-        self.derivatives
+        self.run.derivatives
     }
 
     /// Tunable: freezes (false) or resumes (true) the RLS update.
@@ -793,12 +811,12 @@ impl Simulation {
 
     /// Starts accumulating the a-priori force error of samples with time in [from, to].
     pub fn track_error(&mut self, from: f64, to: f64) {
-        self.error_window = Some(ErrorWindow::new(from, to));
+        self.run.error_window = Some(ErrorWindow::new(from, to));
     }
 
     /// The accumulated error window, if tracking.
     pub fn error_window(&self) -> Option<&ErrorWindow> {
-        self.error_window.as_ref()
+        self.run.error_window.as_ref()
     }
 
     /// Checks that a restored state (e.g. a deserialized FMU state) is one a run can reach:
@@ -807,13 +825,16 @@ impl Simulation {
     pub fn check_consistent(&self) -> Result<(), SimulationError> {
         self.config.validate()?;
         let bad = |what| Err(SimulationError::InconsistentState(what));
-        if !(self.time.is_finite() && self.t_start.is_finite() && self.time >= self.t_start) {
+        if !(self.run.time.is_finite()
+            && self.run.t_start.is_finite()
+            && self.run.time >= self.run.t_start)
+        {
             return bad("time");
         }
         let ts = self.config.identifier.sample_period;
-        let next = self.t_start + self.next_sample as f64 * ts;
-        let slack = SAMPLE_TIME_TOLERANCE * ts + 4.0 * f64::EPSILON * self.time.abs();
-        if !(next >= self.time - slack && next < self.time + ts + slack) {
+        let next = self.run.t_start + self.run.next_sample as f64 * ts;
+        let slack = SAMPLE_TIME_TOLERANCE * ts + 4.0 * f64::EPSILON * self.run.time.abs();
+        if !(next >= self.run.time - slack && next < self.run.time + ts + slack) {
             return bad("the next identifier sample is not the first at or after the time");
         }
         let bank_selected = self.config.identifier_model == IdentifierModel::Bank;
@@ -826,13 +847,14 @@ impl Simulation {
             _ => return bad("the observer bank's state does not match identifier_model"),
         }
         if !self
+            .run
             .sample_voltage
             .map_or(true, |v| v.is_finite() && v >= 0.0)
         {
             return bad("the latest sample's voltage");
         }
-        let p = &self.plant;
-        let id = &self.identifier;
+        let p = &self.run.plant;
+        let id = &self.run.identifier;
         let finite = [p.y, p.z, p.u, id.z_hat, id.f_hat, id.f_error]
             .iter()
             .chain(id.theta.iter())
@@ -851,12 +873,12 @@ impl Simulation {
     /// Whether [`Simulation::take_warnings`] has anything to report.
     #[inline]
     pub fn has_warnings(&self) -> bool {
-        self.warnings.any()
+        self.run.warnings.any()
     }
 
     /// Warnings since the last call (each reported once).
     pub fn take_warnings(&mut self) -> Warnings {
-        std::mem::take(&mut self.warnings)
+        std::mem::take(&mut self.run.warnings)
     }
 
     /// The plant force F at the current time (Eq. 1c).
@@ -864,13 +886,13 @@ impl Simulation {
     pub fn force(&self) -> f64 {
         self.config
             .plant
-            .force(&self.plant, self.inputs.x, self.inputs.xdot)
+            .force(&self.run.plant, self.run.inputs.x, self.run.inputs.xdot)
     }
 
     /// All outputs now. `F` uses the current inputs (it depends on x and ẋ through ẏ,
     /// model.md §4); the identifier outputs are those of the latest sample.
     pub fn outputs(&self) -> Outputs {
-        let id = &self.identifier;
+        let id = &self.run.identifier;
         let r = &id.recovered;
         let sliding = self.recovered_sliding();
         let inverse = self.inverse_model();
@@ -884,9 +906,9 @@ impl Simulation {
             a0: r.a0,
             a1: r.a1,
             z_hat: id.z_hat,
-            z: self.plant.z,
-            y: self.plant.y,
-            u: self.plant.u,
+            z: self.run.plant.z,
+            y: self.run.plant.y,
+            u: self.run.plant.u,
             bank_theta: self.bank_theta().unwrap_or([0.0; TERMS]),
             yield_force: sliding.yield_force,
             post_yield_damping: sliding.post_yield_damping,
@@ -918,11 +940,15 @@ impl Simulation {
         if !Self::inputs_acceptable(&end) {
             return Err(Self::extrapolation_error(end, h));
         }
-        let before = self.clone();
+        // On error nothing changes: the run is restored from a copy, and the bank (3.2 kB of
+        // covariance) is copied only when it runs.
+        let before = self.run.clone();
+        let bank_before = self.bank.clone();
         match self.step_unchecked(h, end) {
             Ok(()) => Ok(()),
             Err(e) => {
-                *self = before;
+                self.run = before;
+                self.bank = bank_before;
                 Err(e)
             }
         }
@@ -930,7 +956,7 @@ impl Simulation {
 
     /// [`Simulation::step`] after its checks; `end` are the inputs extended to t + h.
     fn step_unchecked(&mut self, h: f64, end: Inputs) -> Result<(), SimulationError> {
-        let t0 = self.time;
+        let t0 = self.run.time;
         let t_end = t0 + h;
         let ts = self.config.identifier.sample_period;
         let tolerance = SAMPLE_TIME_TOLERANCE * ts;
@@ -940,7 +966,7 @@ impl Simulation {
         let max_samples = (h / ts).ceil() + 2.0;
         let mut samples = 0.0;
         loop {
-            let t_sample = self.t_start + self.next_sample as f64 * ts;
+            let t_sample = self.run.t_start + self.run.next_sample as f64 * ts;
             if t_sample >= t_end - tolerance {
                 break;
             }
@@ -954,19 +980,19 @@ impl Simulation {
             self.advance(tau, tau_sample)?;
             tau = tau_sample;
             self.sample(tau, t_sample);
-            self.next_sample += 1;
+            self.run.next_sample += 1;
         }
         self.advance(tau, h)?;
-        self.inputs = end;
-        self.derivatives = InputDerivatives::default();
-        self.time = t_end;
+        self.run.inputs = end;
+        self.run.derivatives = InputDerivatives::default();
+        self.run.time = t_end;
         Ok(())
     }
 
     /// The inputs extended to τ seconds into the current step (model.md §4).
     fn inputs_at(&self, tau: f64) -> Inputs {
-        let i = &self.inputs;
-        let d = &self.derivatives;
+        let i = &self.run.inputs;
+        let d = &self.run.derivatives;
         Inputs {
             x: i.x + i.xdot * tau + 0.5 * d.xdot * tau * tau,
             xdot: i.xdot + d.xdot * tau,
@@ -980,27 +1006,32 @@ impl Simulation {
         let inputs = self.inputs_at(tau);
         let v = inputs.v.max(0.0);
         let target = match self.config.identifier.source {
-            ForceSource::Plant => self.config.plant.force(&self.plant, inputs.x, inputs.xdot),
+            ForceSource::Plant => self
+                .config
+                .plant
+                .force(&self.run.plant, inputs.x, inputs.xdot),
             ForceSource::Measured => inputs.f_measured,
         };
-        self.sample_voltage = Some(v);
+        self.run.sample_voltage = Some(v);
         let error = match &mut self.bank {
             None => {
-                let skipped_before = self.identifier.skipped_samples;
-                self.identifier
+                let skipped_before = self.run.identifier.skipped_samples;
+                self.run
+                    .identifier
                     .sample(&self.config.identifier, inputs.xdot, v, target);
-                self.warnings.skipped_samples += self.identifier.skipped_samples - skipped_before;
-                self.identifier.f_error
+                self.run.warnings.skipped_samples +=
+                    self.run.identifier.skipped_samples - skipped_before;
+                self.run.identifier.f_error
             }
             Some(bank) => {
                 let skipped_before = bank.skipped_samples;
                 let c = &self.config;
                 bank.sample(&c.identifier, &c.bank, inputs.x, inputs.xdot, v, target);
-                self.warnings.skipped_samples += bank.skipped_samples - skipped_before;
+                self.run.warnings.skipped_samples += bank.skipped_samples - skipped_before;
                 bank.f_error
             }
         };
-        if let Some(w) = &mut self.error_window {
+        if let Some(w) = &mut self.run.error_window {
             if t_sample >= w.from && t_sample <= w.to && target.is_finite() {
                 w.sum_squared_error += error * error;
                 w.sum_squared_target += target * target;
@@ -1010,6 +1041,7 @@ impl Simulation {
     }
 
     /// Integrates plant and observer from τa to τb within the current step.
+    #[inline]
     fn advance(&mut self, tau_a: f64, tau_b: f64) -> Result<(), SimulationError> {
         let duration = tau_b - tau_a;
         if duration <= 0.0 {
@@ -1018,12 +1050,12 @@ impl Simulation {
         let start = self.inputs_at(tau_a);
         let p = &self.config.plant;
         let ramp = VoltageRamp {
-            v0: if self.derivatives.v == 0.0 {
+            v0: if self.run.derivatives.v == 0.0 {
                 start.v.max(0.0)
             } else {
                 start.v
             },
-            slope: self.derivatives.v,
+            slope: self.run.derivatives.v,
         };
         // Nominal sizes in the error norm: lengths by the Bouc-Wen bound. u gets an infinite
         // scale, i.e. no say in the step size: it is replaced by its exact solution at the
@@ -1035,14 +1067,15 @@ impl Simulation {
             plant: p,
             x0: start.x,
             xdot0: start.xdot,
-            xddot: self.derivatives.xdot,
+            xddot: self.run.derivatives.xdot,
             ramp,
         };
-        let stats = &mut self.stats;
+        let stats = &mut self.run.stats;
         let method = self.config.method;
-        if self.bank.is_some() || self.derivatives.is_zero() {
-            let mut state = [self.plant.y, self.plant.z, self.plant.u];
-            self.integrator
+        if self.bank.is_some() || self.run.derivatives.is_zero() {
+            let mut state = [self.run.plant.y, self.run.plant.z, self.run.plant.u];
+            self.run
+                .integrator
                 .integrate(
                     method,
                     &plant,
@@ -1052,9 +1085,9 @@ impl Simulation {
                     stats,
                 )
                 .map_err(SimulationError::Integration)?;
-            [self.plant.y, self.plant.z] = [state[0], state[1]];
+            [self.run.plant.y, self.run.plant.z] = [state[0], state[1]];
             match &mut self.bank {
-                None => self.identifier.advance_observer_held(
+                None => self.run.identifier.advance_observer_held(
                     &self.config.identifier,
                     start.xdot,
                     ramp.v0,
@@ -1062,13 +1095,13 @@ impl Simulation {
                 ),
                 // The bank's rates are fixed: its observers have an exact solution for any
                 // motion and are not integrated with the plant.
-                Some(bank) if self.derivatives.xdot == 0.0 => {
+                Some(bank) if self.run.derivatives.xdot == 0.0 => {
                     bank.advance_held(&self.config.bank, start.xdot, duration)
                 }
                 Some(bank) => bank.advance_ramp(
                     &self.config.bank,
                     start.xdot,
-                    self.derivatives.xdot,
+                    self.run.derivatives.xdot,
                     duration,
                 ),
             }
@@ -1077,26 +1110,27 @@ impl Simulation {
             // integrate ẑ with the plant, under the same error control.
             let system = PlantObserverSegment {
                 plant,
-                identifier: &self.identifier,
+                identifier: &self.run.identifier,
                 settings: &self.config.identifier,
             };
             let mut state = [
-                self.plant.y,
-                self.plant.z,
-                self.plant.u,
-                self.identifier.z_hat,
+                self.run.plant.y,
+                self.run.plant.z,
+                self.run.plant.u,
+                self.run.identifier.z_hat,
             ];
             let scale = [z_scale, z_scale, u_scale, z_scale];
-            self.integrator
+            self.run
+                .integrator
                 .integrate(method, &system, duration, &mut state, &scale, stats)
                 .map_err(SimulationError::Integration)?;
-            [self.plant.y, self.plant.z] = [state[0], state[1]];
-            self.identifier.z_hat = state[3];
+            [self.run.plant.y, self.run.plant.z] = [state[0], state[1]];
+            self.run.identifier.z_hat = state[3];
         }
         // u is integrated with y and z inside the segment (an `exp` per stage cost a quarter
         // of a step), and replaced by the exact solution of Eq. (3) at the segment's end, so
         // its tolerance-sized error never accumulates.
-        self.plant.u = ramp.filtered(p.eta, self.plant.u, duration);
+        self.run.plant.u = ramp.filtered(p.eta, self.run.plant.u, duration);
         Ok(())
     }
 }
@@ -1114,7 +1148,7 @@ mod tests {
         sim.step(1e-3).unwrap();
         sim.check_consistent().unwrap();
         let mut forged = sim.clone();
-        forged.time = 1e150;
+        forged.run.time = 1e150;
         assert!(matches!(
             forged.check_consistent(),
             Err(SimulationError::InconsistentState(_))
@@ -1124,10 +1158,10 @@ mod tests {
             Err(SimulationError::InconsistentState(_))
         ));
         let mut forged = sim.clone();
-        forged.identifier.covariance[(0, 1)] += 1.0;
+        forged.run.identifier.covariance[(0, 1)] += 1.0;
         assert!(forged.check_consistent().is_err());
         let mut forged = sim;
-        forged.plant.z = f64::NAN;
+        forged.run.plant.z = f64::NAN;
         assert!(forged.check_consistent().is_err());
     }
 

@@ -271,7 +271,7 @@ fn nominal(name: &str, x: f64) -> bool {
         "F_measured" => x.is_nan() || x.abs() <= 1e4,
         "lambda" => (0.9..=1.0).contains(&x),
         "tolerance" => (1e-14..=1e-4).contains(&x),
-        "identification_enabled" | "identifier_source" => true,
+        "identification_enabled" | "identifier_source" | "identifier_model" => true,
         _ => start.is_some_and(|s| x == s || (s != 0.0 && (0.5..=2.0).contains(&(x / s)))),
     }
 }
@@ -370,6 +370,8 @@ pub struct Stats {
     pub failed: u64,
     pub probes: u64,
     pub steps_ok: u64,
+    /// Steps taken with identifier_model = 2 (the observer bank).
+    pub bank_steps_ok: u64,
     pub steps_skipped: u64,
     pub instances: u64,
     pub handles_issued: u64,
@@ -388,6 +390,7 @@ impl Stats {
         self.failed += o.failed;
         self.probes += o.probes;
         self.steps_ok += o.steps_ok;
+        self.bank_steps_ok += o.bank_steps_ok;
         self.steps_skipped += o.steps_skipped;
         self.instances += o.instances;
         self.handles_issued += o.handles_issued;
@@ -2029,6 +2032,9 @@ impl<'s, S: Source> Interp<'s, S> {
         self.note(k, format!("fmi2DoStep({t:e}, {h:e}) -> {s}"));
         if self.settle(k, F::DoStep, s, ex, e0) == Outcome::Ok {
             self.stats.steps_ok += 1;
+            if self.slots[k].model.vals[position("identifier_model")] == Some(2.0) {
+                self.stats.bank_steps_ok += 1;
+            }
             let m = &mut self.slots[k].model;
             m.time += h;
             for name in ["x", "xdot", "v", "F_measured"] {
