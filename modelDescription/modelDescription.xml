@@ -157,28 +157,28 @@
     <!-- 5 --><ScalarVariable name="F" valueReference="10" causality="output" variability="continuous" description="Plant force, Eq. (1c), with the current inputs">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 6 --><ScalarVariable name="F_hat" valueReference="11" causality="output" variability="continuous" description="Identified LuGre force: a-priori prediction at the latest identifier sample">
+    <!-- 6 --><ScalarVariable name="F_hat" valueReference="11" causality="output" variability="continuous" description="Identified force (the paper's LuGre model or the observer bank, by identifier_model): a-priori prediction at the latest identifier sample">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- 7 --><ScalarVariable name="F_error" valueReference="12" causality="output" variability="continuous" description="Identifier target force minus F_hat at the latest sample">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 8 --><ScalarVariable name="theta1" valueReference="13" causality="output" variability="continuous" description="Estimate of theta1 = sigma0, Eq. (7)">
+    <!-- 8 --><ScalarVariable name="theta1" valueReference="13" causality="output" variability="continuous" description="Paper identifier: estimate of theta1 = sigma0, Eq. (7) (stays at theta1_start with identifier_model = 2)">
       <Real unit="N/(m.V)" displayUnit="N/(cm.V)"/>
     </ScalarVariable>
-    <!-- 9 --><ScalarVariable name="theta2" valueReference="14" causality="output" variability="continuous" description="Estimate of theta2 = sigma0*sigma1*a0, Eq. (7)">
+    <!-- 9 --><ScalarVariable name="theta2" valueReference="14" causality="output" variability="continuous" description="Paper identifier: estimate of theta2 = sigma0*sigma1*a0, Eq. (7) (stays at theta2_start with identifier_model = 2)">
       <Real unit="N.s/m2" displayUnit="N.s/cm2"/>
     </ScalarVariable>
-    <!-- 10 --><ScalarVariable name="theta3" valueReference="15" causality="output" variability="continuous" description="Estimate of theta3 = sigma0*sigma1*a0*a1, Eq. (7)">
+    <!-- 10 --><ScalarVariable name="theta3" valueReference="15" causality="output" variability="continuous" description="Paper identifier: estimate of theta3 = sigma0*sigma1*a0*a1, Eq. (7) (stays at theta3_start with identifier_model = 2)">
       <Real unit="N.s/(m2.V)" displayUnit="N.s/(cm2.V)"/>
     </ScalarVariable>
-    <!-- 11 --><ScalarVariable name="theta4" valueReference="16" causality="output" variability="continuous" description="Estimate of theta4 = sigma1 + sigma2, Eq. (7)">
+    <!-- 11 --><ScalarVariable name="theta4" valueReference="16" causality="output" variability="continuous" description="Paper identifier: estimate of theta4 = sigma1 + sigma2, Eq. (7) (stays at theta4_start with identifier_model = 2)">
       <Real unit="N.s/m" displayUnit="N.s/cm"/>
     </ScalarVariable>
     <!-- 12 --><ScalarVariable name="sigma0" valueReference="17" causality="output" variability="continuous" description="Recovered LuGre sigma0 = theta1, Eq. (17)">
       <Real unit="N/(m.V)" displayUnit="N/(cm.V)"/>
     </ScalarVariable>
-    <!-- 13 --><ScalarVariable name="sigma1" valueReference="18" causality="output" variability="continuous" description="Recovered LuGre sigma1 = theta4 - sigma2, Eq. (17a)">
+    <!-- 13 --><ScalarVariable name="sigma1" valueReference="18" causality="output" variability="continuous" description="Recovered LuGre sigma1 = theta4 - sigma2, Eq. (17a), as identified: not clamped, so negative while theta4 &lt; sigma2 (the observer itself uses sigma1_hat = max(sigma1, sigma1_min))">
       <Real unit="N.s/m" displayUnit="N.s/cm"/>
     </ScalarVariable>
     <!-- 14 --><ScalarVariable name="a0" valueReference="19" causality="output" variability="continuous" description="Recovered LuGre a0 = theta2/(theta1*sigma1), Eq. (17b); holds its last valid value when the denominator vanishes">
@@ -187,7 +187,7 @@
     <!-- 15 --><ScalarVariable name="a1" valueReference="20" causality="output" variability="continuous" description="Recovered LuGre a1 = theta3/theta2, Eq. (17c); holds its last valid value when theta2 vanishes">
       <Real unit="1/V"/>
     </ScalarVariable>
-    <!-- 16 --><ScalarVariable name="z_hat" valueReference="21" causality="output" variability="continuous" description="Observer state z_hat of the identified LuGre model, Eq. (12)">
+    <!-- 16 --><ScalarVariable name="z_hat" valueReference="21" causality="output" variability="continuous" description="Observer state z_hat of the paper's LuGre identifier, Eq. (12) (stays 0 with identifier_model = 2)">
       <Real unit="m" displayUnit="cm"/>
     </ScalarVariable>
     <!-- 17 --><ScalarVariable name="z" valueReference="22" causality="output" variability="continuous" description="Plant state: Bouc-Wen evolutionary variable z, Eq. (1b)">
@@ -284,7 +284,7 @@
     <!-- 46 --><ScalarVariable name="P0_4" valueReference="210" causality="parameter" variability="fixed" initial="exact" description="Initial RLS covariance, diagonal entry 4 (regressor xdot); > 0">
       <Real unit="s2/m2" start="1e10"/>
     </ScalarVariable>
-    <!-- 47 --><ScalarVariable name="sigma1_min" valueReference="211" causality="parameter" variability="fixed" initial="exact" description="Lower bound of the estimated sigma1 = theta4 - sigma2 used by the observer; > 0">
+    <!-- 47 --><ScalarVariable name="sigma1_min" valueReference="211" causality="parameter" variability="fixed" initial="exact" description="Lower bound of sigma1_hat = max(theta4 - sigma2, sigma1_min), the sigma1 the observer uses (the output sigma1 is the unclamped Eq. 17a value); > 0">
       <Real unit="N.s/m" displayUnit="N.s/cm" start="100"/>
     </ScalarVariable>
     <!-- 48 --><ScalarVariable name="kappa_min" valueReference="212" causality="parameter" variability="fixed" initial="exact" description="Lower bound of the observer rate kappa (0 gives the paper's algorithm); >= 0">
