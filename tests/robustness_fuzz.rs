@@ -92,7 +92,9 @@ fn assert_coverage(stats: &Stats) {
     assert!(stats.rejected > 1000, "{stats:?}");
     assert!(stats.failed > 0, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
-    assert!(stats.bank_steps_ok > 100, "{stats:?}");
+    // identifier_model = 2 is one Integer value of a few among many calls: about 0.4 % of
+    // the steps run the bank
+    assert!(stats.bank_steps_ok * 1000 > stats.steps_ok, "{stats:?}");
     assert!(stats.handles_issued > 100, "{stats:?}");
     assert!(stats.blobs_accepted > 10, "{stats:?}");
 }

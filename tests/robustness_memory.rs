@@ -274,7 +274,8 @@ fn the_counter_sees_the_fmus_allocations() {
     }
 }
 
-/// One hour of simulated time at 1 ms (3.6 million steps, experiment 1's inputs repeated):
+/// One hour of simulated time at 1 ms (3.6 million steps, experiment 1's inputs repeated; six
+/// minutes with the observer bank):
 /// after the first step nothing is allocated, so the memory is bounded by what the instance
 /// held after one step; the outputs stay finite. `MRDAMPER_LONG_RUN_SECONDS` shortens the
 /// simulated time (scripts/sanitize does).
@@ -290,6 +291,9 @@ fn long_run_allocates_nothing(model: i32) {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(3600.0);
+    // the bank's step costs about 3 paper steps: a tenth of the time shows the same (nothing
+    // allocated after the first step) in less than that
+    let seconds = if model == 2 { seconds / 10.0 } else { seconds };
     let api = Api::linked();
     let sink = Sink::new("memory");
     let before_instance = alloc::counts();
