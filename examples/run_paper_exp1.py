@@ -2,11 +2,16 @@
 """Experiment 1 of Alvarez & Jimenez (IFAC 2002) through MRDamper.fmu with fmpy.
 
 Drives the FMU (FMI 2.0 Co-Simulation) with x = 1.15 sin(8.6 pi t) cm, v = |sin(1.2 pi t)| V for
-36 s at 1 ms communication steps, the identifier fitting the plant's force online, and prints the
-final theta_hat, the recovered LuGre parameters and the force NRMSE over 6-36 s.
+36 s at 1 ms communication steps, the identifier fitting the plant's force online, and prints for
+each preset and identifier model (FMU parameter identifier_model):
+  paper (1, the paper's LuGre identifier): the final theta_hat, the recovered LuGre parameters
+    (Eq. 17) and the force NRMSE over 6-36 s;
+  bank (2, the observer bank of model.md section 7): the force NRMSE and what its 20 thetas say
+    about the damper: yield force F_y and post-yield damping c at 0 / 1 / 2.25 V, stiffness k and
+    force offset f0, next to the plant's high-velocity sliding values.
 
     python examples/run_paper_exp1.py [--fmu target/fmu/MRDamper.fmu] [--preset alvarez2002|spencer1997|all]
-                                      [--csv OUT.csv]
+                                      [--identifier paper|bank|all] [--csv OUT.csv]
 
 The master loop is the one every test and the reference CLI use: at each communication point t_i
 set the inputs, read the outputs, then fmi2DoStep(t_i, t_{i+1} - t_i). With the identifier's sample
@@ -34,6 +39,7 @@ try:
 except ModuleNotFoundError:  # not pip-installed: use it from the repository
     sys.path.insert(0, str(ROOT / "python"))
     from mrdamper_fmu.presets import PRESETS
+from mrdamper_fmu.run import bank_recovered, plant_sliding  # noqa: E402  (model.md section 7 formulas)
 
 AMPLITUDE = 0.0115  # m (1.15 cm)
 OMEGA = 8.6 * math.pi  # rad/s
@@ -42,7 +48,11 @@ DURATION = 36.0  # s
 STEP = 0.001  # s, = the identifier's default sample period
 WINDOW = (6.0, 36.0)  # s, NRMSE window
 
-OUTPUTS = ["F", "F_hat", "F_error", "theta1", "theta2", "theta3", "theta4", "sigma0", "sigma1", "a0", "a1"]
+BANK_THETA = [f"bank_theta_{i}" for i in range(1, 21)]
+OUTPUTS = ["F", "F_hat", "F_error", "theta1", "theta2", "theta3", "theta4", "sigma0", "sigma1", "a0", "a1",
+           *BANK_THETA]
+IDENTIFIERS = {"paper": 1, "bank": 2}  # FMU parameter identifier_model
+VOLTAGES = (0.0, 1.0, 2.25)  # V, where the recovered quantities are reported
 
 
 def exp1_inputs(t: float) -> tuple[float, float, float]:
@@ -54,8 +64,10 @@ def exp1_inputs(t: float) -> tuple[float, float, float]:
     )
 
 
-def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = None) -> dict:
-    """Runs experiment 1 through the FMU; returns the times, inputs, final theta, NRMSE, ..."""
+def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = None,
+             identifier: str = "paper") -> dict:
+    """Runs experiment 1 through the FMU with the identifier model ``identifier`` ("paper" or
+    "bank"); returns the times, inputs, final theta (and bank_theta), NRMSE, ..."""
     md = fmpy.read_model_description(fmu_path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipdir = fmpy.extract(fmu_path)
@@ -63,7 +75,7 @@ def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = 
         guid=md.guid,
         unzipDirectory=unzipdir,
         modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName=f"exp1-{preset}",
+        instanceName=f"exp1-{preset}-{identifier}",
     )
     in_vr = [vr["x"], vr["xdot"], vr["v"]]
     out_vr = [vr[n] for n in OUTPUTS]
@@ -76,6 +88,7 @@ def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = 
         fmu.setupExperiment(startTime=times[0])
         params = PRESETS[preset]
         fmu.setReal([vr[n] for n in params], list(params.values()))
+        fmu.setInteger([vr["identifier_model"]], [IDENTIFIERS[identifier]])
         fmu.enterInitializationMode()
         fmu.setReal(in_vr, inputs[0])
         fmu.exitInitializationMode()
@@ -107,38 +120,66 @@ def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = 
             f.write(",".join(["time", "x", "xdot", "v", *OUTPUTS]) + "\n")
             for t, u, r in zip(times, inputs, rows):
                 f.write(",".join(repr(v) for v in (t, *u, *r)) + "\n")
+    bank_theta = [last[col[n]] for n in BANK_THETA]
     return {
         "preset": preset,
+        "identifier": identifier,
         "time": times,
         "inputs": inputs,
         "theta": [last[col[f"theta{k}"]] for k in range(1, 5)],
         "recovered": {n: last[col[n]] for n in ("sigma0", "sigma1", "a0", "a1")},
+        "bank_theta": bank_theta,
+        "bank_recovered": {k: [float(x) for x in v] for k, v in bank_recovered(bank_theta, list(VOLTAGES)).items()},
         "nrmse": math.sqrt(sum_err / sum_tgt),
     }
+
+
+def _slash(values, fmt="{:.1f}") -> str:
+    return " / ".join(fmt.format(v) for v in values)
+
+
+def print_result(r: dict) -> None:
+    """The lines of one preset x identifier."""
+    if r["identifier"] == "paper":
+        th, rec = r["theta"], r["recovered"]
+        print("  identifier paper (the paper's LuGre model, Eq. 6):")
+        print(f"    theta_hat = [{th[0]:.6e}, {th[1]:.6e}, {th[2]:.6e}, {th[3]:.6e}]")
+        print(
+            f"    sigma0 = {rec['sigma0']:.6e} N/(m V), sigma1 = {rec['sigma1']:.6e} N s/m, "
+            f"a0 = {rec['a0']:.6e} V/N, a1 = {rec['a1']:.6e} 1/V"
+        )
+    else:
+        b = r["bank_recovered"]
+        p = plant_sliding(r["preset"], list(VOLTAGES))
+        volts = " / ".join(f"{v:g}" for v in VOLTAGES)
+        print("  identifier bank (observer bank, model.md section 7; plant = its high-velocity sliding values):")
+        print(f"    F_y = {_slash(b['yield_force'])} N at {volts} V (plant {_slash(p['yield_force'])})")
+        print(f"    c   = {_slash(b['post_yield_damping'])} N s/m at {volts} V (plant {_slash(p['post_yield_damping'])})")
+        print(f"    k   = {b['stiffness'][0]:.1f} N/m (plant r*k0 + k1 = {_slash(p['stiffness'])} at {volts} V), "
+              f"f0 = {b['force_offset'][0]:.2f} N (plant -k1*x0 = {p['force_offset'][0]:.2f})")
+    print(f"    force NRMSE over {WINDOW[0]:g}-{WINDOW[1]:g} s: {100 * r['nrmse']:.3f} %")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--fmu", default=str(DEFAULT_FMU), help="path of MRDamper.fmu (default: %(default)s)")
     parser.add_argument("--preset", default="all", choices=[*PRESETS, "all"], help="plant parameter set (default: all)")
-    parser.add_argument("--csv", help="write the run (time, inputs, outputs) to this CSV (one preset only)")
+    parser.add_argument("--identifier", default="all", choices=[*IDENTIFIERS, "all"],
+                        help="identifier model: paper, bank or all (default: all)")
+    parser.add_argument("--csv", help="write the run (time, inputs, outputs) to this CSV (one preset and identifier only)")
     args = parser.parse_args(argv)
     if not Path(args.fmu).is_file():
         print(f"error: {args.fmu} not found (build it with: python3 packaging/build_fmu.py)", file=sys.stderr)
         return 1
     presets = list(PRESETS) if args.preset == "all" else [args.preset]
-    if args.csv and len(presets) > 1:
-        parser.error("--csv needs a single --preset")
+    identifiers = list(IDENTIFIERS) if args.identifier == "all" else [args.identifier]
+    if args.csv and (len(presets) > 1 or len(identifiers) > 1):
+        parser.error("--csv needs a single --preset and a single --identifier")
     for preset in presets:
-        r = run_exp1(args.fmu, preset, args.csv)
-        th, rec = r["theta"], r["recovered"]
-        print(f"paper experiment 1 through {Path(args.fmu).name}, preset {preset}: t = {r['time'][-1]:g} s")
-        print(f"  theta_hat = [{th[0]:.6e}, {th[1]:.6e}, {th[2]:.6e}, {th[3]:.6e}]")
-        print(
-            f"  sigma0 = {rec['sigma0']:.6e} N/(m V), sigma1 = {rec['sigma1']:.6e} N s/m, "
-            f"a0 = {rec['a0']:.6e} V/N, a1 = {rec['a1']:.6e} 1/V"
-        )
-        print(f"  force NRMSE over {WINDOW[0]:g}-{WINDOW[1]:g} s: {100 * r['nrmse']:.3f} %")
+        results = [run_exp1(args.fmu, preset, args.csv, identifier) for identifier in identifiers]
+        print(f"paper experiment 1 through {Path(args.fmu).name}, preset {preset}: t = {results[0]['time'][-1]:g} s")
+        for r in results:
+            print_result(r)
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Whole runs of the FMU: from arrays or a CSV, and the paper's two experiments (model.md §5).
+"""Whole runs of the FMU: from arrays or a CSV, the paper's two experiments (model.md §5) and the
+broadband scenario, with either identifier model (``identifier="paper"`` or ``"bank"``, model.md §7).
 
 Every run follows the row convention of the reference CLI (``mrdamper simulate``): for each
 communication point t_i set the inputs for t_i, read all outputs (row i), then step to t_{i+1}.
@@ -15,7 +16,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .fmu import CSV_HEADER, INPUTS, OUTPUTS, THETA, DamperFMU
+from .fmu import BANK_THETA, CSV_HEADER, INPUTS, OUTPUTS, THETA, DamperFMU
 from .presets import preset as _preset
 from .progress import Progress
 
@@ -29,10 +30,23 @@ Result = dict  # {name: np.ndarray}
 def read_csv(path: str | os.PathLike) -> Result:
     """A numeric CSV with a header row → {column name: float64 array}."""
     with open(path, newline="") as f:
-        reader = csv.reader(f)
+        text = f.read()
+    data = header = None
+    lines = text.splitlines()
+    if lines and '"' not in text:  # fast path: plain numbers, one row a line
+        header = [h.strip() for h in lines[0].split(",")]
+        body = [ln for ln in lines[1:] if ln.strip()]
+        cells = ",".join(body).split(",") if body else []
+        if len(cells) == len(body) * len(header):
+            try:
+                data = np.array(cells, dtype=np.float64).reshape(-1, len(header))
+            except ValueError:
+                data = None
+    if data is None:
+        reader = csv.reader(text.splitlines())
         header = [h.strip() for h in next(reader)]
         rows = [[float(c) for c in row] for row in reader if row]
-    data = np.array(rows, dtype=np.float64).reshape(-1, len(header))
+        data = np.array(rows, dtype=np.float64).reshape(-1, len(header))
     return {name: data[:, k].copy() for k, name in enumerate(header)}
 
 
@@ -48,6 +62,55 @@ def write_csv(result: Mapping, path: str | os.PathLike, columns: Sequence[str] |
 
 
 # ---------------------------------------------------------------------------------------------
+# identifier models (model.md §3 and §7)
+
+IDENTIFIERS = {"paper": 1, "bank": 2}  # name → FMU parameter identifier_model
+IDENTIFIER_NAMES = tuple(IDENTIFIERS)
+BANK_RATES = (3000.0, 10000.0, 30000.0, 100000.0)  # κ_j, 1/m (FMU bank_rate_1..4 start values)
+BANK_THETA_START = tuple(f"bank_theta_start_{i}" for i in range(1, 21))
+THETA_START = tuple(f"theta{k}_start" for k in range(1, 5))
+# The paper identifier's defaults (FMU start values of sigma2, sigma1_min, kappa_min).
+SIGMA2 = 2060.0
+SIGMA1_MIN = 100.0
+KAPPA_MIN = 4000.0
+
+
+def identifier_model(identifier: str | int) -> int:
+    """"paper" → 1, "bank" → 2 (1 and 2 pass through); anything else is a ValueError."""
+    if isinstance(identifier, str):
+        try:
+            return IDENTIFIERS[identifier]
+        except KeyError:
+            raise ValueError(f"unknown identifier {identifier!r}; choose one of "
+                             f"{', '.join(IDENTIFIERS)}") from None
+    if isinstance(identifier, (int, np.integer, float)) and not isinstance(identifier, bool) \
+            and identifier in (1, 2):
+        return int(identifier)
+    raise ValueError(f"identifier must be one of {', '.join(IDENTIFIERS)} (or identifier_model 1, 2), "
+                     f"not {identifier!r}")
+
+
+def identifier_name(start_values: Mapping | None) -> str:
+    """The identifier a start-value dict selects ("paper" unless identifier_model = 2)."""
+    m = (start_values or {}).get("identifier_model", 1)
+    return IDENTIFIER_NAMES[identifier_model(m) - 1]
+
+
+def with_identifier(start_values: Mapping | None, identifier: str | None) -> dict | None:
+    """``start_values`` with ``identifier_model`` set for ``identifier`` (None: unchanged). An
+    ``identifier_model`` already there must agree (ValueError otherwise)."""
+    if identifier is None:
+        return start_values
+    model = identifier_model(identifier)
+    sv = dict(start_values or {})
+    if "identifier_model" in sv and identifier_model(sv["identifier_model"]) != model:
+        raise ValueError(f"identifier={identifier!r} (identifier_model {model}) disagrees with "
+                         f"identifier_model = {sv['identifier_model']!r} in start_values")
+    sv["identifier_model"] = model
+    return sv
+
+
+# ---------------------------------------------------------------------------------------------
 # runs from arrays
 
 
@@ -59,13 +122,18 @@ def time_grid(duration: float, step: float, start: float = 0.0) -> np.ndarray:
 
 def simulate(time, x, xdot, v=None, F_measured=None, *, start_values: Mapping | None = None,
              fmu: str | os.PathLike | None = None, progress: bool | None = None,
-             label: str = "simulate") -> Result:
+             label: str = "simulate", identifier: str | None = None) -> Result:
     """Runs the FMU over the communication points ``time`` with the given input arrays.
 
     ``v`` defaults to 0 V, ``F_measured`` to 0 (only used with ``identifier_source = 2``).
+    ``identifier`` = "paper" (the paper's LuGre identifier) or "bank" (the observer bank of
+    model.md §7) sets the parameter ``identifier_model`` (1 or 2); ``None`` leaves it to
+    ``start_values`` (default: the FMU's start value, the paper's). An ``identifier_model`` in
+    ``start_values`` that disagrees with ``identifier`` is a ValueError.
     Returns {"time", "x", "xdot", "v", "F_measured", "F", "F_hat", ...} as float64 arrays of
     len(time).
     """
+    start_values = with_identifier(start_values, identifier)
     t = np.asarray(time, dtype=np.float64)
     n = len(t)
     x = np.broadcast_to(np.asarray(x, dtype=np.float64), (n,))
@@ -153,30 +221,108 @@ def _start_values(preset, start_values):
 
 def run_paper_exp1(preset: str | Mapping | None = "alvarez2002", step: float = 1e-3, *,
                    duration: float = EXP1_DURATION, start_values: Mapping | None = None,
-                   fmu=None, progress: bool | None = None) -> Result:
-    """Experiment 1 (identification) through the FMU; ``preset`` is a name or a dict."""
+                   fmu=None, progress: bool | None = None, identifier: str | None = None) -> Result:
+    """Experiment 1 (identification) through the FMU; ``preset`` is a name or a dict,
+    ``identifier`` "paper" or "bank" (None: as ``start_values`` says, default the paper's)."""
     t = time_grid(duration, step)
     x, xdot, v = paper_exp1_inputs(t)
     return simulate(t, x, xdot, v, start_values=_start_values(preset, start_values), fmu=fmu,
-                    progress=progress, label="exp1")
+                    progress=progress, label="exp1", identifier=identifier)
 
 
 def final_theta(result: Mapping) -> list[float]:
-    """θ̂ at the last row (the latest identifier sample)."""
+    """θ̂ of the paper's model at the last row (the latest identifier sample)."""
     return [float(result[k][-1]) for k in THETA]
 
 
-def run_paper_exp2(preset: str | Mapping | None = "alvarez2002", theta: Sequence[float] = (0, 0, 0, 0),
+def final_bank_theta(result: Mapping) -> list[float]:
+    """θ̂ of the observer bank (``bank_theta_1..20``, physical units) at the last row."""
+    return [float(result[k][-1]) for k in BANK_THETA]
+
+
+def frozen_start_values(theta: Sequence[float], identifier: str | None = None) -> dict:
+    """Start values that freeze an identifier at ``theta``: 4 values → ``theta1..4_start`` (the
+    paper's model), 20 → ``bank_theta_start_1..20`` (the bank), with identification off and
+    ``identifier_model`` set. ``identifier`` (optional) must agree with the length."""
+    theta = [float(x) for x in theta]
+    by_length = {4: "paper", 20: "bank"}.get(len(theta))
+    if by_length is None:
+        raise ValueError(f"theta has {len(theta)} values: 4 (the paper's model) or 20 (the bank)")
+    if identifier is not None and identifier_model(identifier) != IDENTIFIERS[by_length]:
+        raise ValueError(f"identifier={identifier!r} needs {4 if identifier_model(identifier) == 1 else 20} "
+                         f"values of theta, got {len(theta)}")
+    names = THETA_START if by_length == "paper" else BANK_THETA_START
+    sv: dict = dict(zip(names, theta))
+    sv["identification_enabled"] = False
+    sv["identifier_model"] = IDENTIFIERS[by_length]
+    return sv
+
+
+def run_paper_exp2(preset: str | Mapping | None = "alvarez2002", theta: Sequence[float] | None = None,
                    step: float = 1e-3, *, duration: float = EXP2_DURATION,
                    start_values: Mapping | None = None, fmu=None,
-                   progress: bool | None = None) -> Result:
-    """Experiment 2 (validation): θ̂ frozen at ``theta`` (usually ``final_theta(exp1)``)."""
+                   progress: bool | None = None, identifier: str | None = None) -> Result:
+    """Experiment 2 (validation): θ̂ frozen at ``theta``.
+
+    ``theta``: 4 values (``final_theta(exp1)``) freeze the paper's model, 20
+    (``final_bank_theta(exp1)``) the bank (``bank_theta_start_1..20``); the length selects the
+    identifier, and ``identifier`` (optional) must agree with it. ``None`` = θ̂ = 0 of
+    ``identifier`` (default the paper's)."""
+    if theta is None:
+        theta = [0.0] * (20 if identifier is not None and identifier_model(identifier) == 2 else 4)
+    frozen = frozen_start_values(theta, identifier)
     sv = _start_values(preset, start_values)
-    sv.update({f"theta{k + 1}_start": float(theta[k]) for k in range(4)})
-    sv["identification_enabled"] = False
+    if "identifier_model" in sv and identifier_model(sv["identifier_model"]) != frozen["identifier_model"]:
+        raise ValueError(f"identifier_model = {sv['identifier_model']!r} in start_values disagrees with "
+                         f"theta of length {len(theta)}")
+    sv.update(frozen)
     t = time_grid(duration, step)
     x, xdot, v = paper_exp2_inputs(t)
     return simulate(t, x, xdot, v, start_values=sv, fmu=fmu, progress=progress, label="exp2")
+
+
+# ---------------------------------------------------------------------------------------------
+# the broadband scenario (src/model/scenario.rs, `pub mod broadband`; docs/results.md)
+
+BROADBAND_DURATION = 20.0
+BROADBAND_NRMSE_WINDOW = (5.0, 20.0)
+BROADBAND_AMPLITUDE = 0.004  # m, each sine
+BROADBAND_FREQUENCIES = (0.7, 1.9, 3.1, 4.3, 6.1)  # Hz
+BROADBAND_PHASES = (0.0, 1.3, 2.9, 4.1, 5.3)  # rad
+BROADBAND_VOLTAGE_HOLD = 0.5  # s per voltage level
+BROADBAND_VOLTAGE_MAX = 2.25  # V
+
+
+def broadband_voltage(t):
+    """v(t) = 2.25·frac(⌊t/0.5⌋·g) V, g = (√5 − 1)/2 (the golden-ratio sequence)."""
+    t = np.asarray(t, dtype=np.float64)
+    golden = (math.sqrt(5.0) - 1.0) / 2.0
+    q = np.floor(t / BROADBAND_VOLTAGE_HOLD) * golden
+    return BROADBAND_VOLTAGE_MAX * (q - np.floor(q))
+
+
+def broadband_inputs(t):
+    """x = Σ_k 4 mm·sin(2π f_k t + φ_k) (f = 0.7, 1.9, 3.1, 4.3, 6.1 Hz; φ = 0, 1.3, 2.9, 4.1,
+    5.3 rad), ẋ its derivative, v = ``broadband_voltage(t)``: the core's scenario, term by term in
+    the same order and arithmetic."""
+    t = np.asarray(t, dtype=np.float64)
+    x = np.zeros_like(t)
+    xdot = np.zeros_like(t)
+    for f, phase in zip(BROADBAND_FREQUENCIES, BROADBAND_PHASES):
+        omega = 2.0 * math.pi * f
+        x = x + BROADBAND_AMPLITUDE * np.sin(omega * t + phase)
+        xdot = xdot + BROADBAND_AMPLITUDE * omega * np.cos(omega * t + phase)
+    return x, xdot, broadband_voltage(t)
+
+
+def run_broadband(preset: str | Mapping | None = "alvarez2002", step: float = 1e-3, *,
+                  duration: float = BROADBAND_DURATION, start_values: Mapping | None = None,
+                  fmu=None, progress: bool | None = None, identifier: str | None = None) -> Result:
+    """The broadband scenario (identification on, 20 s) through the FMU, like run_paper_exp1."""
+    t = time_grid(duration, step)
+    x, xdot, v = broadband_inputs(t)
+    return simulate(t, x, xdot, v, start_values=_start_values(preset, start_values), fmu=fmu,
+                    progress=progress, label="broadband", identifier=identifier)
 
 
 def sample_times(result: Mapping, sample_period: float = 1e-3) -> np.ndarray:
@@ -210,6 +356,11 @@ def nrmse_exp1(result: Mapping, window=EXP1_NRMSE_WINDOW, sample_period: float =
     return nrmse(result, m)
 
 
+def nrmse_broadband(result: Mapping, window=BROADBAND_NRMSE_WINDOW, sample_period: float = 1e-3) -> float:
+    """The force NRMSE of the broadband scenario over the samples in ``window`` (5-20 s)."""
+    return nrmse_exp1(result, window, sample_period)
+
+
 def nrmse_exp2(result: Mapping, sample_period: float = 1e-3) -> list[float]:
     """Per-voltage NRMSE of experiment 2, leaving out the first ``EXP2_SETTLE`` s of each segment."""
     ts = sample_times(result, sample_period)
@@ -238,6 +389,79 @@ def sample_aligned(result: Mapping, sample_period: float = 1e-3) -> Result:
     for name in ("x", "xdot", "v"):
         out[name] = np.interp(ts, t, np.asarray(result[name]))
     out["F_plant"] = identifier_target(result)[1:]
-    for name in ("F_hat", "F_error", *THETA, "sigma0", "sigma1", "a0", "a1", "z_hat"):
-        out[name] = np.asarray(result[name])[1:]
+    for name in ("F_hat", "F_error", *THETA, "sigma0", "sigma1", "a0", "a1", "z_hat", *BANK_THETA,
+                 "yield_force", "post_yield_damping", "stiffness_hat", "force_offset"):
+        if name in result:
+            out[name] = np.asarray(result[name])[1:]
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# what the identified models say about the damper, and what the plant is (model.md §7)
+
+
+def bank_recovered(theta, v, rates: Sequence[float] = BANK_RATES) -> dict:
+    """The recovered quantities of the observer bank (model.md §7) from its 20 θ's (physical
+    units, ``bank_theta_1..20``; or an array of shape (..., 20), e.g. θ̂ over time) at the
+    voltage(s) ``v``: {"yield_force": F_y(v) = Σ_j (θ_zj + θ_zvj·v)/κ_j, "post_yield_damping":
+    c(v) = θ_xd + θ_xdv·v − Σ_j (θ_azj + θ_azvj·v)/κ_j, "stiffness": k = θ_x, "force_offset":
+    f0 = θ_1}. Arrays broadcast (θ's leading shape against v)."""
+    th = np.asarray(theta, dtype=np.float64)
+    if th.shape[-1] != 20:
+        raise ValueError(f"the bank has 20 θ's, got {th.shape[-1]}")
+    v = np.asarray(v, dtype=np.float64)
+    fy = 0.0
+    hyst = 0.0
+    for j, rate in enumerate(rates):
+        tz, tzv, taz, tazv = (th[..., 4 * j + i] for i in range(4))
+        fy = fy + (tz + tzv * v) / rate
+        hyst = hyst + (taz + tazv * v) / rate
+    c = th[..., 16] + th[..., 17] * v - hyst
+    k = th[..., 18] + 0.0 * v
+    f0 = th[..., 19] + 0.0 * v
+    return {"yield_force": fy, "post_yield_damping": c, "stiffness": k, "force_offset": f0}
+
+
+def paper_recovered(theta, v, sigma2: float = SIGMA2, sigma1_min: float = SIGMA1_MIN,
+                    kappa_min: float = KAPPA_MIN) -> dict:
+    """The steady-sliding limits of the paper's model (Eq. 6) from θ̂1..4 at the voltage(s) ``v``:
+    with ẑ at its fixed point sign(ẋ)/κ(v), κ(v) = max((θ̂2 + θ̂3·v)/σ̂1, κ_min),
+    σ̂1 = max(θ̂4 − σ2, σ1_min): yield force θ̂1·v/κ(v), slope θ̂4 − (θ̂2 + θ̂3·v)/κ(v); no
+    stiffness or offset (0). ``theta`` may be (..., 4) (θ̂ over time)."""
+    th = np.asarray(theta, dtype=np.float64)
+    if th.shape[-1] != 4:
+        raise ValueError(f"the paper's model has 4 θ's, got {th.shape[-1]}")
+    v = np.asarray(v, dtype=np.float64)
+    t1, t2, t3, t4 = (th[..., i] for i in range(4))
+    s1 = np.maximum(t4 - sigma2, sigma1_min)
+    kappa = np.maximum((t2 + t3 * v) / s1, kappa_min)
+    zero = 0.0 * (t1 + v)
+    return {"yield_force": t1 * v / kappa, "post_yield_damping": t4 - (t2 + t3 * v) / kappa,
+            "stiffness": zero, "force_offset": zero}
+
+
+def recovered(result: Mapping, v, identifier: str, start_values: Mapping | None = None) -> dict:
+    """The recovered F_y(v), c(v), k, f0 of ``identifier`` from the last row of ``result``
+    (``start_values``: the run's, for non-default bank rates, σ2, σ1_min, κ_min)."""
+    sv = dict(start_values or {})
+    if identifier_model(identifier) == 2:
+        rates = [float(sv.get(f"bank_rate_{j}", BANK_RATES[j - 1])) for j in range(1, 5)]
+        return bank_recovered(final_bank_theta(result), v, rates)
+    return paper_recovered(final_theta(result), v, float(sv.get("sigma2", SIGMA2)),
+                           float(sv.get("sigma1_min", SIGMA1_MIN)), float(sv.get("kappa_min", KAPPA_MIN)))
+
+
+def plant_sliding(preset: str | Mapping, v) -> dict:
+    """The plant's (Spencer's Eqs. 1a-1c) high-velocity sliding values at the steady voltage u = v:
+    with z saturated at ±z_b, z_b = (A/(γ+β))^(1/n), and x − y ≈ x, F = r·(α·z + c0·ẋ + k0·x) +
+    k1·(x − x0), r = c1/(c0 + c1). Returns {"yield_force": r·α(v)·z_b, "post_yield_damping":
+    c0(v)·c1(v)/(c0(v) + c1(v)), "stiffness": r·k0 + k1, "force_offset": −k1·x0}."""
+    p = _preset(preset) if isinstance(preset, str) else dict(preset)
+    v = np.asarray(v, dtype=np.float64)
+    c0 = p["c0a"] + p["c0b"] * v
+    c1 = p["c1a"] + p["c1b"] * v
+    alpha = p["alpha_a"] + p["alpha_b"] * v
+    r = c1 / (c0 + c1)
+    zb = (p["A"] / (p["gamma"] + p["beta"])) ** (1.0 / p["n"])
+    return {"yield_force": r * alpha * zb, "post_yield_damping": c0 * c1 / (c0 + c1),
+            "stiffness": r * p["k0"] + p["k1"], "force_offset": -p["k1"] * p["x0"] + 0.0 * v}
