@@ -67,10 +67,25 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
     for col in wanted {
         let found = names.iter().position(|n| *n == col.name);
         if found.is_none() && col.required {
+            // a CSV written with another delimiter has one column whose name holds them all
+            let hint = [';', '\t', ' ']
+                .into_iter()
+                .find(|d| names.len() == 1 && header.contains(*d))
+                .map(|d| {
+                    format!(
+                        "; the header looks {}-separated: the file must be comma-separated",
+                        match d {
+                            ';' => "semicolon",
+                            '\t' => "tab",
+                            _ => "space",
+                        }
+                    )
+                })
+                .unwrap_or_default();
             return Err(CsvError {
                 line: header_line,
                 message: format!(
-                    "missing column `{}` (header has: {})",
+                    "missing column `{}` (header has: {}){hint}",
                     col.name,
                     names.join(", ")
                 ),
@@ -177,6 +192,21 @@ mod tests {
             allow_non_finite: true,
         },
     ];
+
+    #[test]
+    fn another_delimiter_gets_a_hint() {
+        for (text, word) in [
+            ("time;x;F\n0;1;2\n1;2;3\n", "semicolon"),
+            ("time\tx\tF\n0\t1\t2\n1\t2\t3\n", "tab"),
+        ] {
+            let e = read_table(text, &COLS).unwrap_err();
+            assert_eq!(e.line, 1);
+            assert!(e.message.contains(word) && e.message.contains("comma"), "{e}");
+        }
+        // a comma-separated file missing a column gets no such hint
+        let e = read_table("time,F\n0,1\n1,2\n", &COLS).unwrap_err();
+        assert!(!e.message.contains("separated"), "{e}");
+    }
 
     #[test]
     fn reads_columns_by_name_and_skips_comments() {

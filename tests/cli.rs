@@ -177,3 +177,70 @@ fn bad_options_are_refused_with_a_message() {
         assert!(err.contains(what), "{args:?}: {err}");
     }
 }
+
+/// Each command has its own help; an unknown command lists all three.
+#[test]
+fn help_per_command_and_unknown_commands() {
+    for (command, says, not) in [
+        ("simulate", "--scenario", "--data FILE"),
+        ("identify", "--data", "--scenario NAME"),
+        ("presets", "JSON", "--preset NAME"),
+    ] {
+        let o = mrdamper(&[command, "--help"]);
+        assert!(o.status.success(), "{command}");
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(text.starts_with(&format!("mrdamper {command}")), "{text}");
+        assert!(text.contains(says) && !text.contains(not), "{command}: {text}");
+    }
+    let o = mrdamper(&["simulat"]);
+    assert!(!o.status.success());
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        e.contains("simulate") && e.contains("identify") && e.contains("presets"),
+        "{e}"
+    );
+}
+
+/// A reader of stdout that goes away (`--out - | head`) ends the run quietly with status 0.
+#[test]
+fn a_closed_pipe_ends_the_run_quietly() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mrdamper"))
+        .args(["simulate", "--scenario", "paper-exp1", "--out", "-"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 64];
+    stdout.read_exact(&mut first).unwrap();
+    drop(stdout);
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert!(o.status.success(), "{:?}: {e}", o.status);
+    assert!(!e.contains("Broken pipe") && !e.contains("error"), "{e}");
+    assert!(first.starts_with(b"time,x,xdot,v"));
+}
+
+/// A negative voltage in an input file is taken as 0 with one warning (as the FMU does); a
+/// semicolon-separated file is refused with a hint at the delimiter.
+#[test]
+fn negative_voltage_warns_once_and_semicolons_get_a_hint() {
+    let mut csv = String::from("time,x,xdot,v\n");
+    for k in 0..200 {
+        let t = k as f64 * 1e-3;
+        csv.push_str(&format!("{t},{},{},{}\n", 0.01 * t, 0.01, -0.5));
+    }
+    let path = temp("negative.csv", &csv);
+    let o = mrdamper(&["simulate", "--inputs", path.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success());
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(e.matches("negative voltage").count(), 1, "{e}");
+    assert!(e.contains("treated as 0"), "{e}");
+    let path = temp("semicolon.csv", "time;x;xdot;v\n0;0;0;0\n0.001;0;0;0\n");
+    let o = mrdamper(&["simulate", "--inputs", path.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert!(e.contains("semicolon") && e.contains("line 1"), "{e}");
+}

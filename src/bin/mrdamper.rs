@@ -9,7 +9,8 @@ use std::io::{self, BufWriter, IsTerminal, Write};
 use std::process::ExitCode;
 
 const USAGE: &str = "\
-mrdamper: MR damper (Spencer Bouc-Wen) with online LuGre identification (Alvarez & Jimenez 2002)
+mrdamper: MR damper (Spencer Bouc-Wen) with online identification (Alvarez & Jimenez 2002, and
+an observer bank), the Rust reference of MRDamper.fmu
 
 USAGE:
   mrdamper simulate --scenario paper-exp1|paper-exp2|broadband [OPTIONS]
@@ -17,34 +18,113 @@ USAGE:
   mrdamper identify --data FILE.csv [OPTIONS]        columns time,x,xdot,v,F
   mrdamper presets                                   the plant parameter sets as JSON (SI)
 
+  mrdamper COMMAND --help                            the options of one command
+";
+
+const SIMULATE_USAGE: &str = "\
+mrdamper simulate: runs the damper and its identifier over a scenario or an input file and
+prints the final estimate and the force NRMSE (a CSV of every communication point with --out)
+
+USAGE:
+  mrdamper simulate --scenario paper-exp1|paper-exp2|broadband [OPTIONS]
+  mrdamper simulate --inputs FILE.csv [OPTIONS]      columns time,x,xdot,v[,F_measured]
+
+  --scenario NAME          paper-exp1 (identification, 36 s), paper-exp2 (validation, the
+                           estimate of paper-exp1 frozen, 12 s), broadband (five sines and
+                           voltage steps, 20 s): docs/model.md §5
+  --inputs FILE.csv        comma-separated, a header naming the columns; times increasing
+  --step SECONDS           communication step of the scenarios (default 0.001)
+  --source plant|measured  force the identifier fits with --inputs (default plant;
+                           measured needs an F_measured column)
+";
+
+const IDENTIFY_USAGE: &str = "\
+mrdamper identify: identifies the damper model from measured data (the identifier fits the
+column F) and prints the final estimate and the force NRMSE over the last 30 s
+
+USAGE:
+  mrdamper identify --data FILE.csv [OPTIONS]        columns time,x,xdot,v,F
+
+  --data FILE.csv          comma-separated, a header naming the columns; times increasing;
+                           a non-finite F is a dropout (the sample is skipped)
+";
+
+const COMMON_OPTIONS: &str = "\
 OPTIONS:
   --preset NAME            plant parameter set: alvarez2002 (default) or spencer1997
   --param NAME=VALUE       override one plant parameter (c0a, c0b, k0, c1a, c1b, k1, x0,
                            alpha_a, alpha_b, gamma, beta, A, n, eta; SI units); repeatable
-  --step SECONDS           communication step of the scenarios (default 0.001)
   --out FILE.csv           write the run here (default: no CSV, summary only; - = stdout)
   --tolerance RTOL         plant integrator relative tolerance (default 1e-6)
   --method NAME            plant integrator: rosenbrock4 (default) or dopri5
-  --lambda L               forgetting factor, 0 < L <= 1 (default 0.999)
-  --sample-period TS       identifier sample period in s (default 0.001)
-  --sigma2 S               the known sigma2 in N*s/m (default 2060)
-  --theta-start A,B,C,D    initial estimate (default 0,0,0,0)
-  --p0 A,B,C,D             initial covariance diagonal (default 1e10,1e14,1e14,1e10)
-  --sigma1-min S           lower bound of sigma1_hat in N*s/m (default 100)
-  --kappa-min K            lower bound of the observer rate in 1/m (default 4000)
-  --trace-max T            bound on the normalized covariance trace (default 1e4)
-  --excitation-min E       dead zone: skip RLS updates with U'*diag(P0)*U < E (default 1, 0 = off)
-  --freeze                 identification off (theta held at its start values)
   --identifier paper|bank  identified model: the paper's LuGre identifier (default) or the
                            observer bank (four fixed-rate observers, 20-term regressor)
-  --bank-rates A,B,C,D     the bank's observer rates in 1/m (default 3000,10000,30000,100000)
-  --bank-p0 P              the bank's initial covariance P0*I on the scaled theta (default 100)
-  --bank-trace-max T       bound on the trace of the bank's scaled covariance (default 1e6)
-  --source plant|measured  force the identifier fits with --inputs (default plant;
-                           measured needs an F_measured column)
+  --lambda L               forgetting factor, 0 < L <= 1 (default 0.999; both identifiers)
+  --sample-period TS       identifier sample period in s (default 0.001; both)
+  --excitation-min E       dead zone: skip RLS updates whose excitation is below E
+                           (default 1, 0 = off; both, docs/model.md §3 and §7)
+  --freeze                 identification off (the estimate held at its start values)
+  --sigma2 S               paper identifier: the known sigma2 in N*s/m (default 2060)
+  --theta-start A,B,C,D    paper identifier: initial estimate (default 0,0,0,0)
+  --p0 A,B,C,D             paper identifier: initial covariance diagonal
+                           (default 1e10,1e14,1e14,1e10)
+  --sigma1-min S           paper identifier: lower bound of the sigma1_hat the observer uses,
+                           N*s/m (default 100; the reported sigma1 is not clamped)
+  --kappa-min K            paper identifier: lower bound of the observer rate in 1/m
+                           (default 4000)
+  --trace-max T            paper identifier: bound on the normalized covariance trace
+                           (default 1e4)
+  --bank-rates A,B,C,D     bank: observer rates in 1/m (default 3000,10000,30000,100000)
+  --bank-p0 P              bank: initial covariance P0*I on the scaled theta (default 100)
+  --bank-trace-max T       bank: bound on the trace of the scaled covariance (default 1e6)
   --quiet                  no progress, no summary
   -h, --help               this text
 ";
+
+const PRESETS_USAGE: &str = "\
+mrdamper presets: prints the plant parameter sets (alvarez2002, spencer1997) as JSON, SI units
+
+USAGE:
+  mrdamper presets
+";
+
+/// The help of `command` (the global one for anything else).
+fn help(command: &str) -> String {
+    match command {
+        "simulate" => format!("{SIMULATE_USAGE}\n{COMMON_OPTIONS}"),
+        "identify" => format!("{IDENTIFY_USAGE}\n{COMMON_OPTIONS}"),
+        "presets" => PRESETS_USAGE.to_string(),
+        _ => USAGE.to_string(),
+    }
+}
+
+/// The commands, for messages.
+const COMMANDS: &str = "simulate, identify, presets";
+
+/// Why the CLI stops early.
+#[derive(Debug)]
+enum CliError {
+    /// Said on stderr, exit status 1.
+    Message(String),
+    /// The reader of stdout went away (`mrdamper ... --out - | head`): stop quietly, as Unix
+    /// tools do.
+    BrokenPipe,
+}
+
+impl From<String> for CliError {
+    fn from(message: String) -> Self {
+        CliError::Message(message)
+    }
+}
+
+/// An error writing `what`; a broken pipe is not one to report.
+fn write_error(what: &str, e: io::Error) -> CliError {
+    if e.kind() == io::ErrorKind::BrokenPipe {
+        CliError::BrokenPipe
+    } else {
+        CliError::Message(format!("writing {what} failed: {e}"))
+    }
+}
 
 #[derive(Debug)]
 enum Mode {
@@ -93,10 +173,6 @@ fn parse_args() -> Result<Options, String> {
     use lexopt::prelude::*;
     let mut parser = lexopt::Parser::from_env();
     let command = match parser.next().map_err(|e| e.to_string())? {
-        Some(Value(v)) if v == "presets" => {
-            print!("{}", presets_json());
-            std::process::exit(0);
-        }
         Some(Value(v)) => v.string().map_err(|e| e.to_string())?,
         Some(Short('h')) | Some(Long("help")) | None => {
             print!("{USAGE}");
@@ -104,6 +180,24 @@ fn parse_args() -> Result<Options, String> {
         }
         Some(other) => return Err(other.unexpected().to_string()),
     };
+    if !["simulate", "identify", "presets"].contains(&command.as_str()) {
+        return Err(format!(
+            "unknown command `{command}` (commands: {COMMANDS}; `mrdamper --help`)"
+        ));
+    }
+    if command == "presets" {
+        match parser.next().map_err(|e| e.to_string())? {
+            None => {
+                print!("{}", presets_json());
+                std::process::exit(0);
+            }
+            Some(Short('h')) | Some(Long("help")) => {
+                print!("{PRESETS_USAGE}");
+                std::process::exit(0);
+            }
+            Some(other) => return Err(format!("presets: {}", other.unexpected())),
+        }
+    }
     let mut config = Config::default();
     let mut overrides: Vec<(String, f64)> = Vec::new();
     let mut scenario_name = None;
@@ -195,7 +289,7 @@ fn parse_args() -> Result<Options, String> {
             }
             Long("quiet") => quiet = true,
             Short('h') | Long("help") => {
-                print!("{USAGE}");
+                print!("{}", help(&command));
                 std::process::exit(0);
             }
             other => return Err(other.unexpected().to_string()),
@@ -218,7 +312,7 @@ fn parse_args() -> Result<Options, String> {
             return Err("simulate needs exactly one of --scenario or --inputs".into())
         }
         ("identify", ..) => return Err("identify needs --data FILE.csv".into()),
-        (other, ..) => return Err(format!("unknown command `{other}` (simulate, identify)")),
+        (other, ..) => return Err(format!("unknown command `{other}` (commands: {COMMANDS})")),
     };
     match (&mode, source) {
         (Mode::Identify(_), Some(ForceSource::Plant)) => {
@@ -271,7 +365,7 @@ impl Progress {
     }
 }
 
-fn open_out(path: &Option<String>) -> Result<Option<Box<dyn Write>>, String> {
+fn open_out(path: &Option<String>) -> Result<Option<Box<dyn Write>>, CliError> {
     let Some(path) = path else { return Ok(None) };
     let mut w: Box<dyn Write> = if path == "-" {
         Box::new(BufWriter::new(io::stdout().lock()))
@@ -280,7 +374,7 @@ fn open_out(path: &Option<String>) -> Result<Option<Box<dyn Write>>, String> {
             File::create(path).map_err(|e| format!("cannot create {path}: {e}"))?,
         ))
     };
-    writeln!(w, "{}", output_header()).map_err(|e| e.to_string())?;
+    writeln!(w, "{}", output_header()).map_err(|e| write_error("the CSV", e))?;
     Ok(Some(w))
 }
 
@@ -291,12 +385,22 @@ fn drive(
     inputs_at: impl FnMut(usize, f64) -> Inputs,
     out: &mut Option<Box<dyn Write>>,
     progress: &mut Progress,
-) -> Result<Row, String> {
+) -> Result<Row, CliError> {
     let mut last = None;
     let mut io_error = None;
     let total = times.len();
     let mut count = 0;
+    let mut negative_voltage_reported = false;
     scenario::run(sim, times, inputs_at, |row| {
+        // as the FMU does: a negative voltage acts as 0, said once per run
+        if row.inputs.v < 0.0 && !negative_voltage_reported {
+            negative_voltage_reported = true;
+            eprintln!(
+                "mrdamper: warning: negative voltage v = {} V at t = {} s treated as 0 (MR \
+                 voltages are non-negative; said once)",
+                row.inputs.v, row.time
+            );
+        }
         if let (Some(w), None) = (out.as_mut(), &io_error) {
             if let Err(e) = write_row(w, row) {
                 io_error = Some(e);
@@ -308,29 +412,39 @@ fn drive(
     })
     .map_err(|e| format!("simulation failed at t = {}: {e}", sim.time()))?;
     if let Some(e) = io_error {
-        return Err(format!("writing the CSV failed: {e}"));
+        return Err(write_error("the CSV", e));
     }
     Ok(last.expect("a time grid has at least one point"))
 }
 
-fn print_summary(label: &str, row: &Row, nrmse: &[(String, f64)], sim: &Simulation) {
+/// The summary of a run, to `w` (stdout, or stderr when the CSV goes to stdout).
+fn print_summary(
+    w: &mut dyn Write,
+    label: &str,
+    row: &Row,
+    nrmse: &[(String, f64)],
+    sim: &Simulation,
+) -> io::Result<()> {
     let o = &row.outputs;
-    println!("{label}: t = {} s", row.time);
+    writeln!(w, "{label}: t = {} s", row.time)?;
     if sim.bank().is_none() {
-        println!(
+        writeln!(
+            w,
             "  theta_hat = [{:.6e}, {:.6e}, {:.6e}, {:.6e}]",
             o.theta[0], o.theta[1], o.theta[2], o.theta[3]
-        );
-        println!(
+        )?;
+        writeln!(
+            w,
             "  sigma0 = {:.6e} N/(m V), sigma1 = {:.6e} N s/m, a0 = {:.6e} V/N, a1 = {:.6e} 1/V",
             o.sigma0, o.sigma1, o.a0, o.a1
-        );
+        )?;
     }
     if let Some(bank) = sim.bank() {
         let c = sim.config();
         let at = |v: f64| bank.recovered(&c.bank, v);
         let (r0, r1, r2) = (at(0.0), at(1.0), at(2.25));
-        println!(
+        writeln!(
+            w,
             "  observer bank: F_y = {:.1} / {:.1} / {:.1} N and c = {:.1} / {:.1} / {:.1} N s/m \
              at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
             r0.yield_force,
@@ -341,20 +455,22 @@ fn print_summary(label: &str, row: &Row, nrmse: &[(String, f64)], sim: &Simulati
             r2.post_yield_damping,
             r0.stiffness,
             r0.force_offset
-        );
+        )?;
     }
     for (what, value) in nrmse {
-        println!("  force NRMSE {what}: {:.3} %", 100.0 * value);
+        writeln!(w, "  force NRMSE {what}: {:.3} %", 100.0 * value)?;
     }
     let stats = sim.integrator_stats();
     let samples = sim.sample_counts().0.max(1) as f64;
-    println!(
+    writeln!(
+            w,
         "  plant integrator ({}): {:.2} RHS and {:.2} Jacobian evaluations per sample, {} rejected steps",
         sim.config().method.name(),
         stats.rhs_evaluations as f64 / samples,
         stats.jacobian_evaluations as f64 / samples,
         stats.rejected_steps
-    );
+    )?;
+    Ok(())
 }
 
 fn window_label(sim: &Simulation) -> Vec<(String, f64)> {
@@ -363,8 +479,15 @@ fn window_label(sim: &Simulation) -> Vec<(String, f64)> {
         .unwrap_or_default()
 }
 
-fn run(options: Options) -> Result<(), String> {
+fn run(options: Options) -> Result<(), CliError> {
     let mut out = open_out(&options.out)?;
+    // the summary goes where the CSV does not
+    let mut summary: Box<dyn Write> = if options.out.as_deref() == Some("-") {
+        Box::new(io::stderr())
+    } else {
+        Box::new(io::stdout())
+    };
+    let summary_error = |e| write_error("the summary", e);
     let config = options.config;
     let quiet = options.quiet;
     match &options.mode {
@@ -383,7 +506,14 @@ fn run(options: Options) -> Result<(), String> {
                 &mut progress,
             )?;
             if !quiet {
-                print_summary("paper-exp1", &last, &window_label(&sim), &sim);
+                print_summary(
+                    &mut *summary,
+                    "paper-exp1",
+                    &last,
+                    &window_label(&sim),
+                    &sim,
+                )
+                .map_err(summary_error)?;
             }
         }
         Mode::Scenario(name) if name == "paper-exp2" => {
@@ -410,7 +540,7 @@ fn run(options: Options) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
             if let Some(w) = out.as_mut() {
                 for r in &rows {
-                    write_row(w, r).map_err(|e| e.to_string())?;
+                    write_row(w, r).map_err(|e| write_error("the CSV", e))?;
                 }
             }
             if !quiet {
@@ -420,7 +550,14 @@ fn run(options: Options) -> Result<(), String> {
                     .zip(nrmse)
                     .map(|(v, e)| (format!("at {v} V"), e))
                     .collect();
-                print_summary("paper-exp2", rows.last().unwrap(), &labelled, &sim);
+                print_summary(
+                    &mut *summary,
+                    "paper-exp2",
+                    rows.last().unwrap(),
+                    &labelled,
+                    &sim,
+                )
+                .map_err(summary_error)?;
             }
         }
         Mode::Scenario(name) if name == "broadband" => {
@@ -438,13 +575,14 @@ fn run(options: Options) -> Result<(), String> {
                 &mut progress,
             )?;
             if !quiet {
-                print_summary("broadband", &last, &window_label(&sim), &sim);
+                print_summary(&mut *summary, "broadband", &last, &window_label(&sim), &sim)
+                    .map_err(summary_error)?;
             }
         }
         Mode::Scenario(other) => {
-            return Err(format!(
-                "unknown scenario `{other}` (paper-exp1, paper-exp2, broadband)"
-            ))
+            return Err(
+                format!("unknown scenario `{other}` (paper-exp1, paper-exp2, broadband)").into(),
+            )
         }
         Mode::Inputs(path) | Mode::Identify(path) => {
             let identify = matches!(options.mode, Mode::Identify(_));
@@ -484,27 +622,31 @@ fn run(options: Options) -> Result<(), String> {
             let mut progress = Progress::new(quiet, if identify { "identify" } else { "simulate" });
             let last = drive(&mut sim, time, inputs_at, &mut out, &mut progress)?;
             if !quiet {
-                print_summary(path, &last, &window_label(&sim), &sim);
+                print_summary(&mut *summary, path, &last, &window_label(&sim), &sim)
+                    .map_err(summary_error)?;
                 let skipped = sim.sample_counts().1;
                 if skipped > 0 {
-                    println!(
+                    writeln!(
+                        summary,
                         "  {skipped} samples skipped (non-finite force, or an RLS update \
                          beyond floating point)"
-                    );
+                    )
+                    .map_err(summary_error)?;
                 }
             }
         }
     }
     if let Some(mut w) = out {
-        w.flush().map_err(|e| e.to_string())?;
+        w.flush().map_err(|e| write_error("the CSV", e))?;
     }
+    summary.flush().map_err(summary_error)?;
     Ok(())
 }
 
 fn main() -> ExitCode {
-    match parse_args().and_then(run) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(message) => {
+    match parse_args().map_err(CliError::from).and_then(run) {
+        Ok(()) | Err(CliError::BrokenPipe) => ExitCode::SUCCESS,
+        Err(CliError::Message(message)) => {
             eprintln!("mrdamper: {message}");
             ExitCode::FAILURE
         }
