@@ -111,3 +111,35 @@ def test_progress_bar_writes_only_when_enabled():
     with mr.Progress(10, "x", enabled=False, stream=buf) as p:
         p.update(5)
     assert buf.getvalue() == ""
+
+
+# ---------------------------------------------------------------------------------------------
+# what a new user sees when something is wrong
+
+
+def test_simulate_csv_names_file_line_and_column(tmp_path, fmu_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,x,xdot,v\n0,0,0,0\n0.001,abc,0,0\n")
+    with pytest.raises(ValueError) as e:
+        mr.simulate_csv(bad, fmu=fmu_path)
+    assert str(e.value) == f"{bad}: line 3: column 'x': 'abc' is not a number"
+    semicolons = tmp_path / "semicolons.csv"
+    semicolons.write_text("time;x;xdot;v\n0;0;0;0\n0.001;0;0;0\n")
+    with pytest.raises(ValueError, match="line 1: .*not comma-separated"):
+        mr.simulate_csv(semicolons, fmu=fmu_path)
+
+
+def test_a_refused_start_value_gives_one_clear_error(fmu_path):
+    import io
+
+    log = io.StringIO()
+    with pytest.raises(mr.FMIError) as e:
+        mr.DamperFMU(fmu_path, start_values={"lambda": -1.0}, log_stream=log)
+    text = str(e.value)
+    assert text.startswith("fmi2SetReal failed with status 3 (error): "), text
+    assert "(error).:" not in text and "lambda = -1" in text, text
+    import gc
+
+    gc.collect()  # the half-built instance is freed: no fmi2Terminate in state instantiated
+    lines = [line for line in log.getvalue().splitlines() if line]
+    assert len(lines) == 1 and "lambda" in lines[0], lines

@@ -163,6 +163,8 @@ class DamperFMU:
                               modelIdentifier=self.model_description.coSimulation.modelIdentifier,
                               instanceName=name)
         self._closed = False
+        # fmi2Terminate is legal only once initialization is done (FMI 2.0 state machine)
+        self._initialized = False
         self._fmu.instantiate(callbacks=cb, loggingOn=logging)
         self._c = self._fmu.component
         self._Real = fmi2Real
@@ -190,6 +192,7 @@ class DamperFMU:
             else:
                 self.set_inputs(*inputs0)
         self._guard(self._fmu.exitInitializationMode)
+        self._initialized = True
 
     # -- logging and errors ------------------------------------------------------------------
 
@@ -207,8 +210,11 @@ class DamperFMU:
         try:
             return call()
         except FMICallException as e:
+            # fmpy's text is "fmi2DoStep failed with status 3 (error)."; the FMU's own message
+            # (through the logger) says why
+            text = str(e).rstrip(".")
             msgs = "; ".join(m for s, _, m in self.log[-5:] if s >= 2)
-            raise FMIError(f"{e}{': ' + msgs if msgs else ''}") from e
+            raise FMIError(f"{text}: {msgs}" if msgs else text) from e
 
     # -- variables -----------------------------------------------------------------------------
 
@@ -309,10 +315,11 @@ class DamperFMU:
         if self._closed:
             return
         self._closed = True
-        try:
-            self._fmu.terminate()
-        except Exception:
-            pass
+        if self._initialized:
+            try:
+                self._fmu.terminate()
+            except Exception:
+                pass
         try:
             self._fmu.freeInstance()
         except Exception:

@@ -43,9 +43,30 @@ def read_csv(path: str | os.PathLike) -> Result:
             except ValueError:
                 data = None
     if data is None:
+        # the slow path, which also says where a file is malformed (as the CLI does)
         reader = csv.reader(text.splitlines())
-        header = [h.strip() for h in next(reader)]
-        rows = [[float(c) for c in row] for row in reader if row]
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise ValueError(f"{path}: the file is empty (expected a header line)") from None
+        if len(header) == 1 and any(d in header[0] for d in ";\t"):
+            raise ValueError(f"{path}: line 1: the header {header[0]!r} is not comma-separated "
+                             "(the file must be comma-separated)")
+        rows = []
+        for row in reader:
+            if not row:
+                continue
+            line = reader.line_num
+            if len(row) != len(header):
+                raise ValueError(f"{path}: line {line}: expected {len(header)} cells, found {len(row)}")
+            values = []
+            for name, cell in zip(header, row):
+                try:
+                    values.append(float(cell))
+                except ValueError:
+                    raise ValueError(f"{path}: line {line}: column {name!r}: {cell.strip()!r} "
+                                     "is not a number") from None
+            rows.append(values)
         data = np.array(rows, dtype=np.float64).reshape(-1, len(header))
     return {name: data[:, k].copy() for k, name in enumerate(header)}
 
