@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -98,6 +99,92 @@ def test_building_example_checks_pass(building_run):
     assert rc == 0
 
 
+@pytest.fixture(scope="module")
+def inverse_runs(quake, fmu_path):
+    """The two model-inverse cases (paper identifier, observer bank), as examples/building.py runs them."""
+    gain = b.lqr_gain(b.ShearFrame(), 1.0, 0.0, 1e-12)
+    return {im: b.run_building(quake, dt=DT, duration=DURATION, fmu=fmu_path, progress=False,
+                               controller=b.ModelInverseController(gain), fmu_start_values={"identifier_model": im})
+            for im in (1, 2)}
+
+
+@pytest.mark.parametrize("im", [1, 2])
+def test_semi_active_voltage_is_the_clipped_inverse_model(inverse_runs, im):
+    """At every control instant where the model has a voltage sensitivity, the v set for the step
+    is clip((f_d − F_hat_v0)/dF_hat_dv, 0, v_max) with the FMU's own outputs at that point (read
+    after x, xdot and v of the point were set); in between, v is held."""
+    r = inverse_runs[im]
+    assert r["identifier_model"] == im
+    ci, used, v = r["control_instant"], r["model_used"], r["volts"]
+    k = np.nonzero(ci & used)[0]
+    assert len(k) > 0.9 * np.count_nonzero(ci)  # the inverse decides almost everywhere
+    a, g, fd = r["F_hat_v0"][k], r["dF_hat_dv"][k], r["f_desired"][k]
+    assert np.all(np.abs(g) > 0)
+    expected = np.clip((fd - a) / g, 0.0, b.V_MAX)
+    np.testing.assert_allclose(v[k], expected, rtol=1e-12, atol=1e-12)
+    assert np.mean((v[k] > 0) & (v[k] < b.V_MAX)) > 0.05  # not only the clip's ends
+    assert np.any(g < 0) and np.any(g > 0)  # both signs of the sensitivity occur and are used as such
+    held = np.nonzero(~ci)[0]
+    np.testing.assert_array_equal(v[held], v[held - 1])
+    # the fallback (no sensitivity) is Dyke's rule: only 0 or v_max
+    fb = np.nonzero(ci & ~used)[0]
+    assert np.all(np.isin(v[fb], (0.0, b.V_MAX)))
+
+
+@pytest.mark.parametrize("im", [1, 2])
+def test_inverse_model_is_the_identifier_prediction(inverse_runs, im):
+    """Control instants are sample instants: the identifier's a-priori prediction after the step,
+    F_hat, equals F_hat_v0 + dF_hat_dv·v for the v the controller set (interface.md)."""
+    r = inverse_runs[im]
+    k = np.nonzero(r["control_instant"])[0]
+    k = k[k + 1 < len(r["time"])]
+    pred = r["F_hat_v0"][k] + r["dF_hat_dv"][k] * r["volts"][k]
+    scale = np.max(np.abs(pred))
+    assert scale > 100.0
+    np.testing.assert_allclose(r["F_hat"][k + 1], pred, rtol=0, atol=1e-9 * scale)
+
+
+def test_identifier_models_differ_as_selected(inverse_runs):
+    paper, bank = inverse_runs[1], inverse_runs[2]
+    assert np.all(paper["bank_theta_1"] == 0.0) and np.any(paper["theta1"] != 0.0)
+    assert np.all(bank["theta1"] == 0.0) and np.any(bank["bank_theta_1"] != 0.0)
+    assert np.any(bank["stiffness_hat"] != 0.0) and np.all(paper["stiffness_hat"] == 0.0)
+
+
+@pytest.mark.parametrize("im", [1, 2])
+def test_identified_sliding_reproduces_the_outputs(inverse_runs, im):
+    """``identified_sliding`` (the curves of building_identified.png) evaluated at the latest
+    sample's voltage is the FMU's yield_force and post_yield_damping."""
+    r = inverse_runs[im]
+    idx = np.arange(len(r["time"]))
+    last = np.where(idx % 4 == 0, idx - 4, 4 * (idx // 4))  # the latest sample before row k
+    ok = last >= 0
+    s = b.identified_sliding(r, r["volts"][np.maximum(last, 0)])
+    for key in ("yield_force", "post_yield_damping"):
+        np.testing.assert_allclose(s[key][ok], r[key][ok], rtol=1e-12, atol=1e-9, err_msg=key)
+        assert np.max(np.abs(r[key])) > 0
+
+
+def test_bank_identifies_better_and_tracks_better(inverse_runs):
+    paper, bank = inverse_runs[1], inverse_runs[2]
+    assert b.identifier_nrmse(bank) < 0.8 * b.identifier_nrmse(paper)
+    tp, tb = b.tracking_error(paper), b.tracking_error(bank)
+    assert tb["rms_F_minus_F_desired_N"] < tp["rms_F_minus_F_desired_N"]
+    assert 0.0 < tb["rms_F_minus_F_desired_N"] < tb["rms_F_desired_N"]
+    # the metric is the definition: RMS over the points after t = 0 of F − f_d
+    e = bank["F"][1:] - bank["f_desired"][1:]
+    assert tb["rms_F_minus_F_desired_N"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=1e-12)
+
+
+def test_inverse_voltage_guard_and_sign():
+    iv = b.inverse_voltage
+    assert iv(100.0, 20.0, 40.0) == pytest.approx(2.0)
+    assert iv(-100.0, -20.0, -40.0) == pytest.approx(2.0)  # negative sensitivity (ẑ < 0)
+    assert iv(100.0, 20.0, -40.0) == 0.0  # the model says more voltage pushes the other way
+    assert iv(1000.0, 20.0, 40.0) == b.V_MAX
+    assert iv(100.0, 20.0, 0.0) is None and iv(100.0, 20.0, 1e-6) is None  # no sensitivity
+
+
 def test_damper_reduces_first_story_drift(building_run):
     _, _, res = building_run
     p = res["cases"]
@@ -110,18 +197,103 @@ def test_damper_reduces_first_story_drift(building_run):
     assert 100.0 < p["passive-on"]["damper_force"] < 1500.0
     assert p["passive-on"]["mean_voltage"] == pytest.approx(b.V_MAX)
     assert 0.0 < p["semi-active"]["mean_voltage"] < b.V_MAX
+    assert d1["semi-active-bank"] < d1["passive-off"]
     for case in p:
         assert all(np.isfinite(p[case]["displacement"] + p[case]["drift"] + p[case]["acceleration"]))
 
 
 def test_building_outputs_written(building_run):
     _, out, res = building_run
-    for name in ("building_peaks", "building_histories", "building_theta", "building_damper"):
+    for name in ("building_peaks", "building_histories", "building_identified", "building_damper"):
         p = out / f"{name}.png"
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 20_000, p
+    assert not (out / "building_theta.png").exists()
     md = (out / "building.md").read_text()
     assert "| passive-on |" in md and "Step halving" in md
     assert res["duration_s"] == pytest.approx(DURATION)
+
+
+def test_report_has_both_semi_active_cases(building_run):
+    _, out, res = building_run
+    p = res["cases"]
+    assert p["semi-active"]["identifier_model"] == 1 and p["semi-active-bank"]["identifier_model"] == 2
+    for case in ("semi-active", "semi-active-bank"):
+        assert 0.0 < p[case]["rms_F_minus_F_desired_N"] < p[case]["rms_F_desired_N"]
+        assert 0.0 < p[case]["identifier_nrmse"] < 1.0
+        assert p[case]["model_used_fraction"] > 0.9
+    assert p["semi-active-bank"]["identifier_nrmse"] < p["semi-active"]["identifier_nrmse"]
+    req = res["issue10"]
+    assert req["bank_nrmse"]["value"] == p["semi-active-bank"]["identifier_nrmse"]
+    assert req["bank_tracks_better"]["met"] == (p["semi-active-bank"]["rms_F_minus_F_desired_N"]
+                                                < p["semi-active"]["rms_F_minus_F_desired_N"])
+    md = (out / "building.md").read_text()
+    for case in ("semi-active", "semi-active-bank", "passive-on", "clipped-optimal"):
+        assert f"| {case} |" in md
+    for case in ("semi-active", "semi-active-bank"):
+        q = p[case]
+        row = next(line for line in md.splitlines() if line.startswith(f"| {case} | ") and ("Eq. 6)" in line or "§7)" in line))
+        assert f"{100 * q['identifier_nrmse']:.1f} %" in row and f"{q['rms_F_minus_F_desired_N']:.1f}" in row
+    assert "RMS(F − f_d)" in md and "Issue 10's requirements" in md
+    assert [row["smoothing_s"] for row in res["smoothing_scan"]][::2] == [0.0, 0.02, 0.04]
+
+
+def _significant_digits(x: float) -> int:
+    """Significant digits of the shortest repr of x (what json.dumps writes)."""
+    from decimal import Decimal
+
+    return len(Decimal(repr(x)).normalize().as_tuple().digits)
+
+
+def test_stored_numbers_are_rounded(building_run):
+    """building.json holds no more than 6 significant digits (byte-stable across runs and rebuilds)."""
+    _, out, res = building_run
+
+    def floats(o):
+        if isinstance(o, dict):
+            for v in o.values():
+                yield from floats(v)
+        elif isinstance(o, list):
+            for v in o:
+                yield from floats(v)
+        elif isinstance(o, float):
+            yield o
+
+    vals = list(floats(res))
+    assert len(vals) > 100
+    assert max(_significant_digits(x) for x in vals if x != 0.0) <= 6
+    assert json.loads((out / "building.json").read_text()) == res
+
+
+def test_outputs_are_byte_stable(building_run, fmu_path, tmp_path):
+    """A second run of the example (same arguments) writes identical bytes."""
+    _, out, _ = building_run
+    spec = importlib.util.spec_from_file_location("example_building2", ROOT / "examples" / "building.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    again = tmp_path / "again"
+    mod.main(["--fmu", str(fmu_path), "--duration", str(DURATION), "--out-dir", str(again), "--quiet",
+              "--no-checks", "--no-scan"])
+    first = json.loads((out / "building.json").read_text())
+    second = json.loads((again / "building.json").read_text())
+    assert second["cases"] == first["cases"]
+    for name in ("building_peaks.png", "building_histories.png", "building_identified.png", "building_damper.png"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_opensees_exit_message_is_silenced(tmp_path):
+    """OpenSeesPy prints "Process 0 Terminating" from a C exit hook; after ``building.opensees()``
+    nothing reaches stderr, while what Python writes to sys.stderr at exit still does."""
+    code = ("import atexit, sys; atexit.register(lambda: print('late python message', file=sys.stderr)); "
+            "from mrdamper_fmu import building as b; ops = b.opensees(); ops.wipe(); print('ok')")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                       env={"PYTHONPATH": str(ROOT / "python"), "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout == "ok\n"
+    assert "Terminating" not in p.stderr and "Terminating" not in p.stdout
+    assert p.stderr == "late python message\n"
+    raw = subprocess.run([sys.executable, "-c", "import openseespy.opensees"], capture_output=True, text=True,
+                         timeout=120)
+    assert "Process 0 Terminating" in raw.stderr  # what is being silenced (if this fails, drop the hook)
 
 
 def test_committed_building_results_are_a_full_run():

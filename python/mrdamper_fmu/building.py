@@ -13,19 +13,41 @@ spring −K_ij and a dashpot −C_ij, and from floor i to the ground a spring Σ
 Σ_j C_ij (zeroLength elements with Elastic(E = k, eta = c) materials, 1-D model, one DOF per floor).
 
 Coupling (explicit, one communication step h per OpenSees step, both on the same time grid):
-    at t_k: read u1, u̇1 from OpenSees → FMU inputs x = u1, xdot = u̇1, v = controller(t_k)
-            → fmi2DoStep(t_k, h) → read F at t_{k+1} (the FMU's force after the step, i.e. with
-            x extended by xdot·h and xdot held) → nodal load −(F − F_rest) on floor 1 at t_{k+1}
-            → OpenSees Newmark step to t_{k+1}.
+    at t_k: read u1, u̇1 from OpenSees and the FMU's F (still with the inputs of t_(k−1): the
+            force acting on the structure at t_k) → FMU inputs x = u1, xdot = u̇1 (v still the
+            previous command) → read F again (F depends directly on x, xdot: the load cell at t_k,
+            with the motion of t_k) → at a control instant v_k = controller(t_k, floor states,
+            measured force, FMU outputs such as the inverse model F_hat_v0, dF_hat_dv, which are
+            also direct functions of x, xdot), else v_k = v_(k−1) → set x, xdot, v_k,
+            F_measured = F(t_k) − F_rest → fmi2DoStep(t_k, h) → read F at t_{k+1} (the FMU's
+            force after the step, i.e. with x extended by xdot·h and xdot held) → nodal load
+            −(F − F_rest) on floor 1 at t_{k+1} → OpenSees Newmark step to t_{k+1}.
 The force at t_{k+1} is thus computed with the damper velocity of t_k: a lag of one step h in the
-velocity (first order in h). ``F_rest = k1·(0 − x0)`` is the force of the damper at rest (the
-accumulator preload of the Spencer model, −71.5 N for spencer1997); it is taken as balanced at
-installation and not applied to the structure (``keep_preload=True`` applies it).
+velocity (first order in h). The controllers' measured force (Dyke's rule, and the inverse-model
+controller's fallback) is the force acting on the structure at t_k, i.e. F at t_k before the
+inputs of t_k are set (as before the inverse model existed); the identifier's F_measured and the
+run's F are the force with the inputs of t_k. The two differ by that one-step velocity lag.
+
+The command has no extra delay: v_k is decided from the measurements of t_k and is the v the FMU
+holds over [t_k, t_k + h) (the controller holds it over its control period). Control instants
+are identifier sample instants (control period = Ts = 1 ms, a multiple of h, both from t = 0), so
+the sample at t_k sees exactly the inputs (x_k, ẋ_k, v_k) the controller used, and its a-priori
+prediction (the output F_hat after the step) equals F_hat_v0 + dF_hat_dv·v_k as read before the
+step. The plant's force at t_k does not depend on v_k: the voltage reaches the force through the
+plant's filter u̇ = −η·(u − v) (1/η = 5.3 ms for spencer1997), a lag no controller here
+compensates.
+
+``F_rest = k1·(0 − x0)`` is the force of the damper at rest (the accumulator preload of the Spencer
+model, −71.5 N for spencer1997); it is taken as balanced at installation and not applied to the
+structure (``keep_preload=True`` applies it).
 """
 
 from __future__ import annotations
 
+import atexit
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
@@ -112,6 +134,42 @@ class ShearFrame:
         return w / (2 * math.pi), zeta
 
 
+_OPENSEES_EXIT_SILENCED = False
+
+
+def _silence_fd2_at_exit():
+    """Python atexit handler (registered when OpenSeesPy is first imported): OpenSeesPy's own exit
+    function (a ``Py_AtExit`` hook, the PythonModule/OpenSeesCommands destructor) runs after the
+    whole Python finalization and writes "Process 0 Terminating" to file descriptor 2. Here fd 2 is
+    pointed at /dev/null, while ``sys.stderr`` is moved to a duplicate of the original fd 2, so what
+    Python still writes during finalization (later atexit handlers, "Exception ignored ..."
+    messages) still reaches the terminal; only C-level writes to fd 2 after this point are lost."""
+    try:
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+        saved = os.dup(2)
+        enc = getattr(sys.stderr, "encoding", None) or "utf-8"
+        sys.stderr = os.fdopen(saved, "w", buffering=1, encoding=enc, errors="backslashreplace")
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+    except Exception:  # never fail the interpreter's exit over a cosmetic message
+        pass
+
+
+def opensees():
+    """``openseespy.opensees``, imported on first use; also arranges that its exit message
+    ("Process 0 Terminating") is not printed (see ``_silence_fd2_at_exit``)."""
+    global _OPENSEES_EXIT_SILENCED
+    import openseespy.opensees as ops
+
+    if not _OPENSEES_EXIT_SILENCED:
+        atexit.register(_silence_fd2_at_exit)
+        _OPENSEES_EXIT_SILENCED = True
+    return ops
+
+
 class OpenSeesFrame:
     """The frame in OpenSeesPy: a 1-D model (ndm = ndf = 1), node 0 fixed (ground), nodes 1..n the
     floors; uniform base excitation from ``ground_motion`` (relative coordinates), Newmark average
@@ -122,8 +180,7 @@ class OpenSeesFrame:
     DAMPER_SERIES = 2
 
     def __init__(self, frame: ShearFrame, ground_motion: GroundMotion, dt: float):
-        import openseespy.opensees as ops
-
+        ops = opensees()
         self.ops = ops
         self.frame = frame
         self.gm = ground_motion
@@ -212,41 +269,63 @@ class ConstantVoltage:
         return self.volts
 
 
+def inverse_voltage(f_d: float, f_hat_v0: float, df_hat_dv: float, v_max: float = V_MAX,
+                    min_sensitivity: float = 1e-3) -> float | None:
+    """The voltage that makes the identified model F̂(v) = F_hat_v0 + dF_hat_dv·v produce the
+    desired force f_d: clip((f_d − F_hat_v0)/dF_hat_dv, 0, v_max), or None when the model has no
+    usable voltage sensitivity, |dF_hat_dv|·v_max ≤ min_sensitivity·(|f_d| + |F_hat_v0| + 1 N)
+    (the whole voltage range moves F̂ by less than 0.1 % of the forces involved; at the start θ̂ = 0
+    gives dF_hat_dv = 0 exactly).
+
+    Sign: dF_hat_dv is used with its sign, no physical sign is assumed or forced. It is negative
+    whenever the identified hysteretic force is (ẑ < 0: more voltage makes the force more negative),
+    so the plain quotient is right for both signs; and because F̂ is affine in v, the clipped
+    quotient is the voltage in [0, v_max] that minimizes |F̂(v) − f_d| for either sign (an f_d the
+    model cannot reach gives the nearer end of the range)."""
+    if not (abs(df_hat_dv) * v_max > min_sensitivity * (abs(f_d) + abs(f_hat_v0) + 1.0)):
+        return None
+    return min(max((f_d - f_hat_v0) / df_hat_dv, 0.0), v_max)
+
+
 @dataclass
 class ModelInverseController:
-    """Semi-active control with the FMU's identified LuGre model (Eq. 6), which is affine in v:
-        F̂(v) = (θ4·ẋ − θ2·|ẋ|·ẑ) + v·ẑ·(θ1 − θ3·|ẋ|),
-    with θ̂ and ẑ read from the FMU (outputs theta1..4, z_hat). The desired force f_d comes from
-    an LQR on the structure (full state feedback); the voltage is the one that makes the
-    identified model produce f_d, clipped to [0, v_max] (clipped-optimal with a continuous
-    voltage). When the model cannot tell (|ẑ·(θ1 − θ3|ẋ|)| too small), it falls back on Dyke's
-    rule v = v_max·H((f_d − F)·F) with the measured force F. The command is low-pass filtered
-    (time constant ``smoothing``, s; 0 = off) at the controller's sample rate: the identified
-    model uses the command v where the plant responds to its filtered current (η), and a smooth
-    command keeps the two close."""
+    """Semi-active control with the FMU's inverse model (model.md §7, both identifier models): the
+    desired force f_d = −G·[u; u̇] comes from an LQR on the structure (full state feedback), and the
+    voltage is the one that makes the FMU's online-identified model produce it,
+        v = clip((f_d − F_hat_v0)/dF_hat_dv, 0, v_max)           (``inverse_voltage``),
+    with F_hat_v0, dF_hat_dv read from the FMU at this communication point, after x, xdot of this
+    point have been set (both depend directly on them; they do not depend on v). This is exactly
+    the a-priori prediction of the identifier sample at this point for the v set here (control
+    instants are sample instants), so the controller inverts the model the identifier is fitting,
+    whichever ``identifier_model`` the FMU runs. When the model has no voltage sensitivity
+    (``inverse_voltage`` returns None: θ̂ still 0 at the start, or ẑ ≈ 0 at a velocity reversal) it
+    falls back on Dyke's rule v = v_max·H((f_d − F)·F) with the measured force F.
+
+    ``smoothing`` (time constant, s; default 0 = off) low-pass filters the command at the
+    controller's rate; with 0 the voltage set is exactly the clipped inverse above. The attributes
+    ``f_d``, ``used_model``, ``f_hat_v0``, ``df_hat_dv`` hold the latest decision's values."""
 
     gain: np.ndarray
     v_max: float = V_MAX
-    smoothing: float = 0.04
+    smoothing: float = 0.0
     control_period: float = 1e-3
+    min_sensitivity: float = 1e-3
     name: str = "semi-active"
     f_d: float = float("nan")  # the latest desired force, N
     used_model: bool = False  # whether the latest voltage came from the identified model
+    f_hat_v0: float = float("nan")
+    df_hat_dv: float = float("nan")
     _v: float = 0.0
 
     def __call__(self, k, t, u, v, damper: DamperFMU, f_now) -> float:
         f_d = -float(self.gain @ np.concatenate([u, v]))
         self.f_d = f_d
-        th1, th2, th3, th4, zh = (damper.output(n) for n in ("theta1", "theta2", "theta3", "theta4", "z_hat"))
-        xd = v[0]
-        a = th4 * xd - th2 * abs(xd) * zh
-        b = zh * (th1 - th3 * abs(xd))
-        self.used_model = abs(b) * self.v_max > 1e-3 * (abs(f_d) + abs(a) + 1.0)
-        if self.used_model:
-            volts = (f_d - a) / b
-        else:
+        self.f_hat_v0 = damper.output("F_hat_v0")
+        self.df_hat_dv = damper.output("dF_hat_dv")
+        volts = inverse_voltage(f_d, self.f_hat_v0, self.df_hat_dv, self.v_max, self.min_sensitivity)
+        self.used_model = volts is not None
+        if volts is None:
             volts = self.v_max if (f_d - f_now) * f_now > 0 else 0.0
-        volts = min(max(volts, 0.0), self.v_max)
         if self.smoothing > 0:
             w = math.exp(-self.control_period / self.smoothing)
             volts = w * self._v + (1 - w) * volts
@@ -285,8 +364,11 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
     ``force_factor`` scales the force applied to the structure (0: the FMU runs, with the
     structure's motion as input, but the structure does not feel it — the coupling check).
     Returns arrays: time, u, v, a_rel, a_abs, drift (n_steps+1 × floors), ag, and with a damper
-    F (FMU output at each t_k with the inputs of t_k), F_applied, volts, x, xdot and the FMU
-    outputs F_hat, theta1..4, z_hat, u_filter (the plant's filtered voltage u).
+    F (FMU output at each t_k with the inputs of t_k, relative to rest: the load cell), F_applied
+    (the force the structure felt at t_k), volts (the v set at t_k), x, xdot, f_desired (the
+    controller's latest desired force, NaN for controllers without one), model_used,
+    control_instant, and every FMU output of ``OUTPUTS`` read at t_k after the inputs of t_k were
+    set (``u`` renamed u_filter, the plant's filtered voltage); start_values, identifier_model.
     """
     gm = ground_motion if ground_motion is not None else el_centro().time_scaled(TIME_SCALE)
     frame = frame or ShearFrame()
@@ -312,6 +394,7 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
         f_applied = np.zeros(nsteps + 1)
         f_desired = np.full(nsteps + 1, np.nan)
         model_used = np.zeros(nsteps + 1, dtype=bool)
+        control_instant = np.zeros(nsteps + 1, dtype=bool)
         ctrl = controller or ConstantVoltage(0.0)
         ctrl_every = max(1, int(round(control_period / dt)))
         if abs(ctrl_every * dt - control_period) > 1e-9 * control_period and control_period > dt:
@@ -324,18 +407,24 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
                 U[k], V[k], A[k] = u, v, a
                 T[k] = k * dt
                 if damper:
+                    # the force acting on the structure at t_k (the FMU's after the last step, still
+                    # with the inputs of t_(k-1)): the measured force of the controllers' feedback
                     f_now = fmu_inst.output("F") - f_rest if k > 0 else 0.0
+                    # this point's motion (the command still the previous one): F, F_hat_v0 and
+                    # dF_hat_dv depend directly on x, xdot, not on v
+                    v_prev = volts[k - 1] if k > 0 else 0.0
+                    fmu_inst.set_inputs(u[0], v[0], v_prev)
+                    # the identifier's load cell at t_k: the force with the motion of t_k, from rest
+                    f_meas = fmu_inst.output("F") - f_rest
                     # a digital controller: evaluated every control_period, held in between
                     if k == 0 or k % ctrl_every == 0:
+                        control_instant[k] = True
                         volts[k] = ctrl(k, T[k], u, v, fmu_inst, f_now)
                     else:
-                        volts[k] = volts[k - 1]
+                        volts[k] = v_prev
                     f_desired[k] = getattr(ctrl, "f_d", np.nan)
                     model_used[k] = getattr(ctrl, "used_model", False)
-                    fmu_inst.set_inputs(u[0], v[0], volts[k])
-                    if tared_identifier:
-                        # the load cell reads the force relative to the damper at rest
-                        fmu_inst.set_inputs(u[0], v[0], volts[k], fmu_inst.output("F") - f_rest)
+                    fmu_inst.set_inputs(u[0], v[0], volts[k], f_meas if tared_identifier else None)
                     fmu_inst.outputs_into(rows[k])
                     f_applied[k] = f_next
                 if k == nsteps:
@@ -367,7 +456,51 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
         out["xdot"] = V[:, 0]
         out["f_desired"] = f_desired
         out["model_used"] = model_used
+        out["control_instant"] = control_instant
+        out["start_values"] = dict(sv)
+        out["identifier_model"] = int(sv.get("identifier_model", 1))
     return out
+
+
+def identifier_nrmse(run: Mapping) -> float:
+    """The identifier's online NRMSE over the run: RMS(F_error)/RMS(F_hat + F_error) over the
+    communication points after t = 0 (each sample's a-priori error, held until the next sample;
+    F_hat + F_error is the force the identifier fitted, here the load cell's F − F_rest)."""
+    e = np.asarray(run["F_error"])[1:]
+    tgt = (np.asarray(run["F_hat"]) + np.asarray(run["F_error"]))[1:]
+    return float(np.sqrt(np.sum(e * e) / np.sum(tgt * tgt)))
+
+
+def tracking_error(run: Mapping) -> dict:
+    """How well the damper delivered the controller's desired force: over the communication points
+    after t = 0, RMS(F − f_d) with F the plant force the FMU reports (the run's F, relative to
+    rest) and f_d the desired force of the latest control instant (held over the control period),
+    and RMS(f_d) for scale. Empty for controllers without a desired force."""
+    fd = np.asarray(run.get("f_desired", []), dtype=float)[1:]
+    if fd.size == 0 or not np.all(np.isfinite(fd)):
+        return {}
+    e = np.asarray(run["F"])[1:] - fd
+    return {"rms_F_minus_F_desired_N": float(np.sqrt(np.mean(e * e))),
+            "rms_F_desired_N": float(np.sqrt(np.mean(fd * fd))),
+            "rms_F_N": float(np.sqrt(np.mean(np.asarray(run["F"])[1:] ** 2)))}
+
+
+def identified_sliding(run: Mapping, v) -> dict:
+    """The steady-sliding values (yield force F_y, post-yield damping c) of the model the FMU's
+    identifier holds at each point of the run, evaluated at the fixed voltage ``v`` (the FMU's
+    outputs yield_force, post_yield_damping are the same at the latest sample's voltage): for the
+    bank (identifier_model 2) model.md §7 from bank_theta_1..20, for the paper's model the Eq. 6
+    limits from theta1..4 (``run.bank_recovered``, ``run.paper_recovered``)."""
+    from .run import BANK_RATES, KAPPA_MIN, SIGMA1_MIN, SIGMA2, bank_recovered, paper_recovered
+
+    sv = run.get("start_values", {})
+    if run.get("identifier_model", 1) == 2:
+        th = np.column_stack([run[f"bank_theta_{i}"] for i in range(1, 21)])
+        rates = [float(sv.get(f"bank_rate_{j}", BANK_RATES[j - 1])) for j in range(1, 5)]
+        return bank_recovered(th, v, rates)
+    th = np.column_stack([run[n] for n in THETA])
+    return paper_recovered(th, v, float(sv.get("sigma2", SIGMA2)), float(sv.get("sigma1_min", SIGMA1_MIN)),
+                           float(sv.get("kappa_min", KAPPA_MIN)))
 
 
 def peaks(run: Mapping) -> dict:

@@ -7,12 +7,12 @@ from typing import Mapping
 
 import numpy as np
 
-from .plots import THETA_UNITS, _plt
+from .plots import _plt
 
 
 
 CASE_COLORS = {"uncontrolled": "0.55", "passive-off": "tab:blue", "passive-on": "tab:orange",
-               "semi-active": "tab:green", "clipped-optimal": "tab:purple"}
+               "semi-active": "tab:green", "semi-active-bank": "tab:red", "clipped-optimal": "tab:purple"}
 
 
 def fig_building_peaks(peaks: Mapping[str, Mapping]):
@@ -35,55 +35,98 @@ def fig_building_peaks(peaks: Mapping[str, Mapping]):
     return fig
 
 
-def fig_building_histories(runs: Mapping[str, Mapping]):
-    """Time histories: first-story drift, top-floor absolute acceleration, damper force, voltage."""
+VOLTAGE_ZOOM = (0.45, 0.85)  # s: the strongest shaking of the 1/5-scale record
+
+
+def fig_building_histories(runs: Mapping[str, Mapping], zoom=VOLTAGE_ZOOM):
+    """Time histories: first-story drift, top-floor absolute acceleration, damper force over the
+    whole record; the command voltage and the damper force of the controlled cases (with the
+    desired force of the model-inverse cases) on a zoom of the strong motion."""
     plt = _plt()
-    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
+    fig = plt.figure(figsize=(10, 11), constrained_layout=True)
+    gs = fig.add_gridspec(5, 1)
+    axes = [fig.add_subplot(gs[0])]
+    axes += [fig.add_subplot(gs[i], sharex=axes[0]) for i in (1, 2)]
+    zf = fig.add_subplot(gs[3])
+    zv = fig.add_subplot(gs[4], sharex=zf)
     for case, r in runs.items():
         c = CASE_COLORS.get(case)
         lw = 0.9 if case != "uncontrolled" else 0.7
-        axes[0].plot(r["time"], r["drift"][:, 0] * 1e3, color=c, lw=lw, label=case)
-        axes[1].plot(r["time"], r["a_abs"][:, 2], color=c, lw=lw, label=case)
-        if "F" in r:
-            axes[2].plot(r["time"], r["F"], color=c, lw=lw, label=case)
-            switching = case == "clipped-optimal"
-            axes[3].plot(r["time"], r["volts"], color=c, lw=0.4 if switching else lw,
-                         alpha=0.35 if switching else 1.0, label=case, zorder=1 if switching else 2)
+        t = r["time"]
+        axes[0].plot(t, r["drift"][:, 0] * 1e3, color=c, lw=lw, label=case)
+        axes[1].plot(t, r["a_abs"][:, 2], color=c, lw=lw, label=case)
+        if "F" not in r:
+            continue
+        axes[2].plot(t, r["F"], color=c, lw=lw, label=case)
+        m = (t >= zoom[0]) & (t <= zoom[1])
+        if case not in ("passive-off", "passive-on"):
+            zf.plot(t[m], r["F"][m], color=c, lw=1.0, label=f"{case}: F")
+            fd = r.get("f_desired")
+            if fd is not None and case.startswith("semi-active") and np.all(np.isfinite(fd[m])):
+                zf.plot(t[m], fd[m], color=c, lw=0.8, ls=":", label=f"{case}: f_d")
+            zv.plot(t[m], r["volts"][m], color=c, lw=0.9, drawstyle="steps-post", label=case)
     axes[0].set_ylabel("story-1 drift [mm]")
     axes[1].set_ylabel("floor-3 abs. accel. [m/s²]")
     axes[2].set_ylabel("damper force [N]")
-    axes[3].set_ylabel("command v [V]")
-    axes[3].set_xlabel("time [s]")
+    axes[2].set_xlabel("time [s]")
     axes[0].legend(loc="upper right", ncols=len(runs), fontsize=7)
+    zf.set_ylabel("damper force [N]")
+    zf.set_title(f"zoom {zoom[0]:g}-{zoom[1]:g} s: damper force F and desired force f_d (controlled cases)", fontsize=9)
+    zf.legend(loc="upper right", ncols=3, fontsize=7)
+    zv.set_ylabel("command v [V]")
+    zv.set_xlabel("time [s]")
+    zv.set_title("command voltage (held over each 1 ms control period)", fontsize=9)
+    zv.legend(loc="upper right", ncols=3, fontsize=7)
     fig.suptitle("Time histories (El Centro N-S, 1/5 time scale)", fontsize=10)
     return fig
 
 
-def fig_building_theta(run: Mapping, case: str):
-    """Online θ̂ of the FMU's identifier during the earthquake, with plant and identified force."""
+def fig_building_identified(runs: Mapping[str, Mapping], v_max: float, plant: Mapping | None = None):
+    """What the FMU's online identifiers recovered during the earthquake, one column per run (the
+    model-inverse cases: the paper's identifier and the observer bank). Top: the identified model's
+    steady-sliding yield force F_y and post-yield damping c over time (the quantities of the outputs
+    yield_force and post_yield_damping, evaluated from the current θ̂ at 0 V and at v_max, since the
+    outputs themselves follow the command voltage; the output itself is the faint trace), with the
+    plant's high-velocity sliding values at 0 V and v_max (``plant``: ``run.plant_sliding`` at
+    [0, v_max]) as dotted lines. Bottom: the force the identifier fitted (the load cell) and its
+    a-priori prediction F_hat, with the online NRMSE."""
+    from .building import identified_sliding, identifier_nrmse
+
     plt = _plt()
-    t = run["time"]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 7.2), constrained_layout=True)
-    for k in range(4):
-        a = axes.ravel()[k]
-        a.plot(t, run[f"theta{k + 1}"], color=f"C{k}", lw=1.0)
-        a.set_ylabel(f"θ̂{k + 1} [{THETA_UNITS[k]}]")
-        a.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
-        a.set_title(f"θ̂{k + 1} (final {run[f'theta{k + 1}'][-1]:.3g})")
-    a = fig.add_subplot(axes[2, 0].get_gridspec()[2, :])
-    axes[2, 0].remove()
-    axes[2, 1].remove()
-    tgt = run["F_hat"] + run["F_error"]
-    a.plot(t, tgt, color="black", lw=0.9, label="identifier target (tared plant force)")
-    a.plot(t, run["F_hat"], color="tab:red", lw=0.8, ls="--", label="identified F̂ (a-priori)")
-    e = np.sqrt(np.sum(run["F_error"][1:] ** 2) / np.sum(tgt[1:] ** 2))
-    a.set_title(f"identifier target and a-priori prediction (NRMSE over the run {100 * e:.1f} %)")
-    a.set_xlabel("time [s]")
-    a.set_ylabel("force [N]")
-    a.legend(loc="upper right", ncols=2)
-    for ax in axes.ravel()[:4]:
-        ax.set_xlabel("time [s]")
-    fig.suptitle(f"Online LuGre identification during the earthquake ({case} case)", fontsize=10)
+    names = list(runs)
+    fig, axes = plt.subplots(3, len(names), figsize=(5.6 * len(names), 8.4), squeeze=False, constrained_layout=True)
+    quantities = (("yield_force", "yield force F_y [N]"), ("post_yield_damping", "post-yield damping c [N·s/m]"))
+    for col, case in enumerate(names):
+        r = runs[case]
+        t = r["time"]
+        ident = "observer bank (model.md §7)" if r.get("identifier_model", 1) == 2 else "paper's LuGre identifier (Eq. 6)"
+        s0, s1 = identified_sliding(r, 0.0), identified_sliding(r, v_max)
+        for row, (key, label) in enumerate(quantities):
+            a = axes[row, col]
+            a.plot(t, r[key], color="0.6", lw=0.4, alpha=0.5, label="output at the command voltage")
+            a.plot(t, s0[key], color="tab:blue", lw=1.1, label="identified, 0 V")
+            a.plot(t, s1[key], color="tab:red", lw=1.1, label=f"identified, {v_max:g} V")
+            if plant is not None:
+                for j, (c, lab) in enumerate((("tab:blue", "0 V"), ("tab:red", f"{v_max:g} V"))):
+                    a.axhline(float(np.asarray(plant[key])[j]), color=c, ls=":", lw=1.2, label=f"plant, {lab}")
+            ref = [float(np.max(np.abs(np.asarray(plant[key])))) if plant is not None else 0.0,
+                   float(np.max(np.abs(s1[key][len(t) // 4:]))), float(np.max(np.abs(s0[key][len(t) // 4:])))]
+            lim = 1.45 * max(ref)
+            a.set_ylim(-0.15 * lim, lim)
+            a.set_ylabel(label)
+            if row == 0:
+                a.set_title(f"{case}: {ident}", fontsize=9)
+            a.legend(loc="upper right", ncols=3, fontsize=6.5)
+        a = axes[2, col]
+        tgt = r["F_hat"] + r["F_error"]
+        a.plot(t, tgt, color="black", lw=0.8, label="plant force (load cell, fitted)")
+        a.plot(t, r["F_hat"], color="tab:red", lw=0.7, ls="--", label="identified F_hat (a-priori)")
+        a.set_title(f"identified vs plant force, online NRMSE over the run {100 * identifier_nrmse(r):.1f} %", fontsize=9)
+        a.set_xlabel("time [s]")
+        a.set_ylabel("damper force [N]")
+        a.legend(loc="upper right", ncols=2, fontsize=7)
+    fig.suptitle("Online identification during the earthquake (semi-active control with the inverse model): "
+                 "recovered yield force and post-yield damping, and the identified vs plant force", fontsize=10)
     return fig
 
 
