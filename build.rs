@@ -4,8 +4,9 @@
 //! and the model structure) that `src/fmi/description.rs` includes. Any inconsistency fails the
 //! build with a message naming the offending element.
 //!
-//! On Linux it also writes a linker version script so that the cdylib exports the FMI functions
-//! and nothing else (dependencies may carry `#[no_mangle]` symbols of their own).
+//! It also writes the export list of the cdylib (a version script on Linux, a symbol list on
+//! macOS, a `.def` file on Windows) so that it exports the FMI functions and nothing else
+//! (dependencies may carry `#[no_mangle]` symbols of their own).
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::fmt::Write as _;
@@ -59,13 +60,14 @@ fn main() {
     };
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR is set by cargo"));
     write(&out_dir.join("model_description.rs"), &generate(&md));
-    if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
-        let script = out_dir.join("exports.map");
-        write(&script, &names::linker_version_script());
-        println!(
-            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
-            script.display()
-        );
+    // The cdylib exports the FMI functions and nothing else, on every platform (the same list
+    // as packaging/cdylib's).
+    let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
+    let env = std::env::var("CARGO_CFG_TARGET_ENV").unwrap_or_default();
+    match names::export_link_args(&os, &env, &out_dir, "mrdamper") {
+        Ok(Some(arg)) => println!("cargo:rustc-cdylib-link-arg={arg}"),
+        Ok(None) => {}
+        Err(e) => fail(format!("cannot write the export list: {e}")),
     }
 }
 

@@ -240,3 +240,39 @@ fn the_binary_exports_exactly_the_fmi_functions() {
     // every value reference used above is a Real
     assert!(description::variable(VarType::Real, VR_X).is_some());
 }
+
+/// The export lists of the other platforms come from the same 34 names as the Linux version
+/// script (built by the release workflow, which checks the exports there; not run here).
+#[test]
+fn windows_and_macos_export_lists_hold_exactly_the_fmi_functions() {
+    use mrdamper::fmi::names::{
+        macos_exported_symbols, windows_module_definition, EXPORTED_FUNCTIONS,
+    };
+    let def = windows_module_definition("mrdamper_fmu");
+    let mut lines = def.lines();
+    assert_eq!(lines.next(), Some("LIBRARY mrdamper_fmu"));
+    assert_eq!(lines.next(), Some("EXPORTS"));
+    let listed: Vec<&str> = lines.map(str::trim).collect();
+    assert_eq!(listed, EXPORTED_FUNCTIONS);
+    let mac: Vec<String> = macos_exported_symbols().lines().map(String::from).collect();
+    let expected: Vec<String> = EXPORTED_FUNCTIONS.iter().map(|f| format!("_{f}")).collect();
+    assert_eq!(mac, expected);
+    let dir = std::env::temp_dir().join(format!("mrdamper-exports-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (os, env, needle) in [
+        ("linux", "gnu", "--version-script="),
+        ("macos", "", "-exported_symbols_list,"),
+        ("windows", "msvc", "/DEF:"),
+        ("windows", "gnu", "exports.def"),
+    ] {
+        let arg = mrdamper::fmi::names::export_link_args(os, env, &dir, "mrdamper_fmu")
+            .unwrap()
+            .unwrap();
+        assert!(arg.contains(needle), "{os}/{env}: {arg}");
+    }
+    assert!(
+        mrdamper::fmi::names::export_link_args("plan9", "", &dir, "x")
+            .unwrap()
+            .is_none()
+    );
+}

@@ -460,6 +460,62 @@ pub const EXPORTED_FUNCTIONS: [&str; 34] = [
 /// (fmi-sys's logger shim; `tests/fmi_crate.rs` checks the exported set with `nm`).
 pub const FOREIGN_NO_MANGLE: [&str; 1] = ["callback_log"];
 
+/// A module-definition (`.def`) file for the MSVC and MinGW linkers that exports
+/// [`EXPORTED_FUNCTIONS`] (Windows DLLs export only what is listed or marked `dllexport`; rustc
+/// marks every `#[no_mangle]` symbol, so the list is given explicitly, as on the other
+/// platforms).
+pub fn windows_module_definition(library: &str) -> String {
+    let mut def = format!("LIBRARY {library}\nEXPORTS\n");
+    for f in EXPORTED_FUNCTIONS {
+        def.push_str(&format!("    {f}\n"));
+    }
+    def
+}
+
+/// The list for Apple's linker (`-exported_symbols_list`): [`EXPORTED_FUNCTIONS`] with the
+/// leading underscore of Mach-O C symbols; everything else is hidden.
+pub fn macos_exported_symbols() -> String {
+    EXPORTED_FUNCTIONS
+        .iter()
+        .map(|f| format!("_{f}\n"))
+        .collect()
+}
+
+/// The linker arguments of a cdylib that exports [`EXPORTED_FUNCTIONS`] and nothing else on
+/// `target_os`/`target_env`, with the list written into `out_dir` (for the build scripts of
+/// both cdylibs). `None` for a platform without a known mechanism.
+pub fn export_link_args(
+    target_os: &str,
+    target_env: &str,
+    out_dir: &std::path::Path,
+    library: &str,
+) -> std::io::Result<Option<String>> {
+    Ok(Some(match (target_os, target_env) {
+        ("linux", _) | ("android", _) | ("freebsd", _) => {
+            let script = out_dir.join("exports.map");
+            std::fs::write(&script, linker_version_script())?;
+            format!("-Wl,--version-script={}", script.display())
+        }
+        ("macos", _) | ("ios", _) => {
+            let list = out_dir.join("exports.txt");
+            std::fs::write(&list, macos_exported_symbols())?;
+            format!("-Wl,-exported_symbols_list,{}", list.display())
+        }
+        ("windows", "msvc") => {
+            let def = out_dir.join("exports.def");
+            std::fs::write(&def, windows_module_definition(library))?;
+            format!("/DEF:{}", def.display())
+        }
+        ("windows", _) => {
+            // MinGW's ld takes a .def file among its inputs
+            let def = out_dir.join("exports.def");
+            std::fs::write(&def, windows_module_definition(library))?;
+            def.display().to_string()
+        }
+        _ => return Ok(None),
+    }))
+}
+
 /// The GNU linker version script that exports [`EXPORTED_FUNCTIONS`] and nothing else (rustc's
 /// own script lists every `#[no_mangle]` symbol of every crate as global; the explicit
 /// `local:` entries override that). Written by the build scripts of both cdylibs.
