@@ -6,7 +6,7 @@ Drives the FMU (FMI 2.0 Co-Simulation) with x = 1.15 sin(8.6 pi t) cm, v = |sin(
 each preset and identifier model (FMU parameter identifier_model):
   paper (1, the paper's LuGre identifier): the final theta_hat, the recovered LuGre parameters
     (Eq. 17) and the force NRMSE over 6-36 s;
-  bank (2, the observer bank of model.md section 7): the force NRMSE and what its 20 thetas say
+  bank (2, the observer bank of docs/model.md §7): the force NRMSE and what its 20 thetas say
     about the damper: yield force F_y and post-yield damping c at 0 / 1 / 2.25 V, stiffness k and
     force offset f0, next to the plant's high-velocity sliding values.
 
@@ -39,7 +39,7 @@ try:
 except ModuleNotFoundError:  # not pip-installed: use it from the repository
     sys.path.insert(0, str(ROOT / "python"))
     from mrdamper_fmu.presets import PRESETS
-from mrdamper_fmu.run import bank_recovered, plant_sliding  # noqa: E402  (model.md section 7 formulas)
+from mrdamper_fmu.run import bank_recovered, plant_sliding  # noqa: E402  (docs/model.md §7 formulas)
 
 AMPLITUDE = 0.0115  # m (1.15 cm)
 OMEGA = 8.6 * math.pi  # rad/s
@@ -152,7 +152,7 @@ def print_result(r: dict) -> None:
         b = r["bank_recovered"]
         p = plant_sliding(r["preset"], list(VOLTAGES))
         volts = " / ".join(f"{v:g}" for v in VOLTAGES)
-        print("  identifier bank (observer bank, model.md section 7; plant = its high-velocity sliding values):")
+        print("  identifier bank (observer bank, docs/model.md §7; plant = its high-velocity sliding values):")
         print(f"    F_y = {_slash(b['yield_force'])} N at {volts} V (plant {_slash(p['yield_force'])})")
         print(f"    c   = {_slash(b['post_yield_damping'])} N s/m at {volts} V (plant {_slash(p['post_yield_damping'])})")
         print(f"    k   = {b['stiffness'][0]:.1f} N/m (plant r*k0 + k1 = {_slash(p['stiffness'])} at {volts} V), "
