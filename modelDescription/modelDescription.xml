@@ -3,7 +3,8 @@
   MRDamper: FMI 2.0 Co-Simulation model description, written by hand and reviewed like code.
   build.rs reads this file, checks it and generates the value-reference table, the start values
   and the GUID that the FMU binary uses (src/fmi), so the two cannot disagree.
-  Contract: shared/spec/interface.md (names, units, parameters, capabilities).
+  docs/interface.md, generated from this file, is the users' view of it (names, units, parameters,
+  capabilities); the equations are in docs/model.md.
 
   Value references: FMI 2.0 has one value-reference space per base type. Reals: inputs 0-3,
   outputs 10-24 and 30-55 (the bank and the inverse model), plant parameters 100-113, identifier
@@ -139,7 +140,7 @@
   <DefaultExperiment startTime="0" stopTime="36" stepSize="0.001"/>
 
   <ModelVariables>
-    <!-- Inputs (model.md §4: inside a step x follows xdot; input derivatives of order 1) -->
+    <!-- Inputs (docs/model.md §4: inside a step x follows xdot; input derivatives of order 1) -->
     <!-- 1 --><ScalarVariable name="x" valueReference="0" causality="input" variability="continuous" description="Relative displacement of the damper ends">
       <Real unit="m" displayUnit="cm" start="0"/>
     </ScalarVariable>
@@ -200,7 +201,7 @@
       <Real unit="V"/>
     </ScalarVariable>
 
-    <!-- Plant parameters, Eqs. (1)-(3): the alvarez2002 set of model.md §1, SI units -->
+    <!-- Plant parameters, Eqs. (1)-(3): the alvarez2002 set of docs/model.md §1, SI units -->
     <!-- 20 --><ScalarVariable name="c0a" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="Voltage-independent part of the viscous damping c0 = c0a + c0b*u, Eq. (2b)">
       <Real unit="N.s/m" displayUnit="N.s/cm" min="0" start="2020"/>
     </ScalarVariable>
@@ -244,7 +245,7 @@
       <Real unit="1/s" start="251"/>
     </ScalarVariable>
 
-    <!-- Identifier settings, model.md §3 -->
+    <!-- Identifier settings, docs/model.md §3 -->
     <!-- 34 --><ScalarVariable name="identification_enabled" valueReference="2000" causality="parameter" variability="tunable" initial="exact" description="false freezes theta (the observer and F_hat keep running); tunable during the run">
       <Boolean start="true"/>
     </ScalarVariable>
@@ -299,7 +300,7 @@
     <!-- 51 --><ScalarVariable name="excitation_min" valueReference="214" causality="parameter" variability="fixed" initial="exact" description="Dead zone of the identifier: a sample whose normalized excitation U'*diag(P0)*U is below this leaves theta and P untouched (prevents covariance wind-up without excitation); 0 switches it off; >= 0">
       <Real unit="1" min="0" start="1"/>
     </ScalarVariable>
-    <!-- Observer-bank identifier (model.md §7) and the inverse model -->
+    <!-- Observer-bank identifier (docs/model.md §7) and the inverse model -->
     <!-- 52 --><ScalarVariable name="identifier_model" valueReference="1001" causality="parameter" variability="fixed" initial="exact" description="Identified model: 1 = the paper's LuGre identifier (Eqs. 5-17), 2 = the observer bank (four fixed-rate observers, 20-term regressor, scaled RLS)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>

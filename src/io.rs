@@ -201,7 +201,10 @@ mod tests {
         ] {
             let e = read_table(text, &COLS).unwrap_err();
             assert_eq!(e.line, 1);
-            assert!(e.message.contains(word) && e.message.contains("comma"), "{e}");
+            assert!(
+                e.message.contains(word) && e.message.contains("comma"),
+                "{e}"
+            );
         }
         // a comma-separated file missing a column gets no such hint
         let e = read_table("time,F\n0,1\n1,2\n", &COLS).unwrap_err();

@@ -1,11 +1,11 @@
-"""An independent numpy implementation of the observer-bank identifier of model.md §7.
+"""An independent numpy implementation of the observer-bank identifier of docs/model.md §7.
 
-Written from shared/spec/model.md (§3 for the shared parts: sample grid, order within a sample,
-a-priori prediction, exact held-input observer step, RLS with forgetting; §7 for the bank) and the
-project's excitation dead zone (README ``excitation_min``), not from the Rust code. It is the
-reference that tests/test_fmu_bank.py compares the FMU with.
+Written from the project's model specification, now docs/model.md (§3 for the shared parts: sample
+grid, order within a sample, a-priori prediction, exact held-input observer step, RLS with
+forgetting; §7 for the bank) and the project's excitation dead zone (README ``excitation_min``), not
+from the Rust code. It is the reference that tests/test_fmu_bank.py compares the FMU with.
 
-One sample at t_k (model.md §3 "order within one sample"):
+One sample at t_k (docs/model.md §3, "one sample, in order"):
 
 1. U from the observer states ẑ_j(t_k) and the inputs x_k, ẋ_k, v_k (v clamped to max(v, 0));
 2. a-priori prediction F̂ = Uᵀθ̂(k−1) (computed on the scaled quantities: F̂ = F_ref·uᵀθs);
@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KAPPA = (3000.0, 10000.0, 30000.0, 100000.0)  # 1/m, model.md §7
+KAPPA = (3000.0, 10000.0, 30000.0, 100000.0)  # 1/m, docs/model.md §7
 X_REF, XDOT_REF, V_REF, F_REF = 0.01, 0.2, 1.0, 1000.0  # m, m/s, V, N
 
 N_OBSERVERS = 4
@@ -64,7 +64,7 @@ TERM_NAMES = [
 
 
 def term_scales(kappa=KAPPA) -> np.ndarray:
-    """s_i: the product of the references of each term's factors (model.md §7 scaling)."""
+    """s_i: the product of the references of each term's factors (docs/model.md §7 scaling)."""
     s = np.empty(N_TERMS)
     for j, k in enumerate(kappa):
         z_ref = 1.0 / k
@@ -96,7 +96,7 @@ def regressor(z, x: float, xdot: float, v: float) -> np.ndarray:
 
 
 def observer_step(z: float, kappa: float, xdot: float, h: float) -> float:
-    """The exact held-input step of model.md §3 for one observer dẑ/dt = ẋ − κ·|ẋ|·ẑ."""
+    """The exact held-input step of docs/model.md §3 for one observer dẑ/dt = ẋ − κ·|ẋ|·ẑ."""
     c = kappa * abs(xdot) * h
     e_m1 = math.expm1(-c)  # e^(−c) − 1, accurate for small c
     phi = -e_m1 / c if c > 1e-12 else 1.0  # (1 − e^(−c))/c → 1 as c → 0

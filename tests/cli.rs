@@ -190,7 +190,10 @@ fn help_per_command_and_unknown_commands() {
         assert!(o.status.success(), "{command}");
         let text = String::from_utf8(o.stdout).unwrap();
         assert!(text.starts_with(&format!("mrdamper {command}")), "{text}");
-        assert!(text.contains(says) && !text.contains(not), "{command}: {text}");
+        assert!(
+            text.contains(says) && !text.contains(not),
+            "{command}: {text}"
+        );
     }
     let o = mrdamper(&["simulat"]);
     assert!(!o.status.success());

@@ -1,4 +1,4 @@
-//! The observer-bank identifier (model.md §7): exactness on data it can represent, the paper's
+//! The observer-bank identifier (docs/model.md §7): exactness on data it can represent, the paper's
 //! experiment 1 on both presets, the λ × P0 robustness grid, the recovered sliding values
 //! against the Spencer plant, and the inverse model.
 
@@ -35,7 +35,7 @@ fn spencer_sliding(preset: Preset, v: f64) -> (f64, f64) {
     (c1 / (c0 + c1) * alpha * z_bound, c0 * c1 / (c0 + c1))
 }
 
-/// The model.md §7 figures for the plant's sliding values, in brackets there: the derivation
+/// The docs/model.md §7 figures for the plant's sliding values: the derivation
 /// above reproduces them (84/495/998 N, 1955/2257/2626 N·s/m).
 #[test]
 fn the_sliding_reference_matches_the_specification() {
@@ -51,7 +51,7 @@ fn the_sliding_reference_matches_the_specification() {
 }
 
 /// Experiment 1 (6-36 s): the bank reaches ≤ 0.9 % on `alvarez2002` and ≤ 1.6 % on
-/// `spencer1997` (model.md §7 measured 0.83 % and 1.42 % on an independent implementation),
+/// `spencer1997` (docs/model.md §7 quotes 0.83 % and 1.42 % for an independent implementation),
 /// far below the paper identifier's 2.3 % and 12 %.
 #[test]
 fn experiment_1_nrmse() {
@@ -75,7 +75,7 @@ fn experiment_1_nrmse() {
     }
 }
 
-/// The robustness grid of model.md §7: λ ∈ {0.995, 0.999, 0.9995} × P0 ∈ {1, 10, 100,
+/// The robustness grid of docs/model.md §7: λ ∈ {0.995, 0.999, 0.9995} × P0 ∈ {1, 10, 100,
 /// 1000}·I, all below 3 % on `spencer1997`.
 #[test]
 fn robustness_grid_on_spencer1997() {
@@ -92,7 +92,7 @@ fn robustness_grid_on_spencer1997() {
 }
 
 /// Recovered on experiment 1 (`spencer1997`): F_y and c at 0 and 1 V within 10 % of the
-/// plant's sliding values, f0 within 5 N of −k1·x0 (model.md §7).
+/// plant's sliding values, f0 within 5 N of −k1·x0 (docs/model.md §7).
 #[test]
 fn recovered_sliding_values_on_spencer1997() {
     let (_, sim) = exp1_nrmse(bank_config(Preset::Spencer1997));
@@ -209,8 +209,8 @@ fn the_inverse_model_predicts_the_next_sample() {
 }
 
 /// The broadband scenario (several sines, voltage steps; `scenario::broadband`): the bank
-/// fits the damper better than the paper's identifier on both presets (model.md §7 measured
-/// 6.1 % and 11.6 % for the bank on a broadband run of its own).
+/// fits the damper better than the paper's identifier on both presets (docs/model.md §7 quotes
+/// 6.1 % and 11.6 % for an independent implementation on a broadband run of its own).
 #[test]
 fn broadband_scenario_bank_beats_the_paper_identifier() {
     for preset in Preset::ALL {

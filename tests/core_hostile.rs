@@ -1,8 +1,8 @@
-//! The identifier under hostile data (issue 6, item 2): no excitation, constant voltage,
+//! The identifier under hostile data: no excitation, constant voltage,
 //! voltage steps, sign flips, a measured force with outliers, spikes, dropouts and noise.
 //! Required everywhere: θ̂ and P finite, P positive definite; after the excitation returns the
 //! estimate recovers. Each case runs for both identifier models (the paper's and the observer
-//! bank of model.md §7).
+//! bank of docs/model.md §7).
 
 use mrdamper::model::bank::{IdentifierModel, TERMS};
 use mrdamper::model::scenario::{self, paper_exp1, Row};

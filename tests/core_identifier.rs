@@ -1,4 +1,4 @@
-//! The identifier (model.md §2-3), the paper's experiments (§5), step-split independence and
+//! The identifier (docs/model.md §2-3), the paper's experiments (§5), step-split independence and
 //! robustness (§4).
 
 use mrdamper::model::scenario::{self, paper_exp1, Row};
@@ -18,7 +18,7 @@ fn config(preset: Preset) -> Config {
 /// LuGre state to stay out of saturation: with the rate σ0·a0 = 100 1/m and the 1.15 cm stroke,
 /// κ·amplitude ≈ 1-2, so z sweeps its whole transient every half cycle. (With a rate of
 /// 5000 1/m z saturates within a millisecond; then only v/(a0·(1 + a1·v)) is identifiable and
-/// RLS settles on another θ with a small force error: the bimodality of model.md §3.)
+/// RLS settles on another θ with a small force error: the bimodality of docs/model.md §3.)
 const SIGMA0: f64 = 1.0e5;
 const SIGMA1: f64 = 3000.0;
 const A0: f64 = 1.0e-3;
@@ -107,7 +107,7 @@ fn paper_experiment_1_alvarez2002_nrmse_below_4_percent() {
         sim.outputs().theta
     );
     assert!(nrmse <= 0.04, "NRMSE {nrmse}");
-    // The good basin of model.md §3: θ̂2 and θ̂4 positive and of the physical order.
+    // The good basin of docs/model.md §3: θ̂2 and θ̂4 positive and of the physical order.
     let theta = sim.outputs().theta;
     assert!(
         theta[0] > 0.0 && theta[1] > 0.0 && theta[3] > 2060.0,
@@ -115,7 +115,7 @@ fn paper_experiment_1_alvarez2002_nrmse_below_4_percent() {
     );
 }
 
-/// model.md §3: LuGre has no spring or offset term to fit k1·(x − x0), so the Spencer set is
+/// docs/model.md §3: LuGre has no spring or offset term to fit k1·(x − x0), so the Spencer set is
 /// fitted worse (11-13 % on an independent implementation). Measured here: 12.08 %.
 #[test]
 fn paper_experiment_1_spencer1997_nrmse_as_specified() {

@@ -1,4 +1,4 @@
-//! Physics of the Spencer Bouc-Wen plant (model.md §1) and the integrator's accuracy (§4).
+//! Physics of the Spencer Bouc-Wen plant (docs/model.md §1) and the integrator's accuracy (§4).
 
 use mrdamper::model::integrator::{Dopri5, IntegratorStats, OdeSystem};
 use mrdamper::model::scenario::{self, paper_exp1, paper_exp2, Row};

@@ -68,7 +68,7 @@ THETA = ("theta1", "theta2", "theta3", "theta4")
 # The CLI's output header (src/io.rs output_header): time, the inputs, the outputs.
 CLI_HEADER = ("time",) + INPUTS + OUTPUTS
 
-# Plant parameter sets of model.md §1, by interface name (SI units).
+# Plant parameter sets of docs/model.md §1, by interface name (SI units).
 # The plant presets: the one Python copy lives in the helpers package (python/), which
 # tests/test_examples_presets.py checks against `mrdamper presets`.
 try:

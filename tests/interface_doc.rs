@@ -134,7 +134,10 @@ fn generate() -> String {
         "\nIn initialization mode (`ModelStructure/InitialUnknowns`; outputs not listed depend \
          on none):\n"
     );
-    for u in INITIAL_UNKNOWNS.iter().filter(|u| !u.dependencies.is_empty()) {
+    for u in INITIAL_UNKNOWNS
+        .iter()
+        .filter(|u| !u.dependencies.is_empty())
+    {
         let _ = writeln!(
             w,
             "- `{}`: {}",
@@ -171,6 +174,10 @@ fn docs_interface_md_is_generated_from_the_model_description() {
     );
     // and it documents every variable
     for v in VARIABLES.iter() {
-        assert!(committed.contains(&format!("| `{}` |", v.name)), "{}", v.name);
+        assert!(
+            committed.contains(&format!("| `{}` |", v.name)),
+            "{}",
+            v.name
+        );
     }
 }

@@ -1,4 +1,4 @@
-//! Deterministic call-sequence fuzzing of the FMU's C ABI (issue 6, item 1): thousands of
+//! Deterministic call-sequence fuzzing of the FMU's C ABI: thousands of
 //! seeded random sequences of every `fmi2*` function with hostile arguments, each checked call
 //! by call against a model of the FMI 2.0 Co-Simulation state machine (see
 //! `robustness_support/interp.rs`, which the libFuzzer target in `fuzz/` shares).

@@ -1,4 +1,4 @@
-//! Defensive FMU-state handles (issue 6, item 4): `fmi2SetFMUstate`, `fmi2FreeFMUstate` and the
+//! Defensive FMU-state handles: `fmi2SetFMUstate`, `fmi2FreeFMUstate` and the
 //! serialization functions accept only handles that this instance issued and has not freed;
 //! anything else — NULL, a freed handle, another instance's handle, a random or interior
 //! pointer, a state of another instance passed where its address is expected, the state

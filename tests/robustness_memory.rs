@@ -1,4 +1,4 @@
-//! Memory discipline of the C ABI (issue 6, item 5): no heap allocation inside `fmi2DoStep`
+//! Memory discipline of the C ABI: no heap allocation inside `fmi2DoStep`
 //! and the get/set calls of a communication step, with logging off and with logging on for
 //! categories that the normal path does not trigger; and bounded memory over a one-hour
 //! simulated run at 1 ms (no allocation at all after the first step, checked per step).

@@ -1,4 +1,4 @@
-//! Threads (issue 6, item 3): many instances stepped concurrently give bit-identical results to
+//! Threads: many instances stepped concurrently give bit-identical results to
 //! the same instances stepped one after the other, so instances share no hidden state. Eight
 //! instances with different parameters, inputs and call patterns (input derivatives, a tuned
 //! λ, the measured-force identifier source, an FMU-state rollback, a serialization round trip)

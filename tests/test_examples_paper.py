@@ -1,7 +1,7 @@
 """examples/paper.py and examples/run_paper_exp1.py: the paper's experiments and the broadband
 scenario through the packaged FMU, both presets and both identifier models (the paper's LuGre
-identifier and the observer bank of model.md §7). Their NRMSE and θ̂ must equal the Rust core's (the
-CLI's) for the same runs, the bank's numbers must be those model.md §7 measured on an independent
+identifier and the observer bank of docs/model.md §7). Their NRMSE and θ̂ must equal the Rust core's (the
+CLI's) for the same runs, the bank's numbers must be those docs/model.md §7 quotes for an independent
 implementation, what it recovers must be the plant's sliding values, the figures must be written
 and the generated files must be the same bytes run to run."""
 
@@ -105,7 +105,7 @@ def test_paper_nrmse_matches_core(paper_run, cli_path, preset, identifier):
 
 
 def test_recovered_formulas_match_the_fmu_outputs(fmu_path):
-    """mr.bank_recovered / mr.paper_recovered (Python, model.md §7 and the sliding limits of Eq. 6)
+    """mr.bank_recovered / mr.paper_recovered (Python, docs/model.md §7 and the sliding limits of Eq. 6)
     at the last sample's voltage = the FMU's outputs yield_force and post_yield_damping (Rust);
     k and f0 = stiffness_hat and force_offset."""
     for identifier in IDENTIFIERS:
@@ -129,7 +129,7 @@ def test_recovered_formulas_match_the_fmu_outputs(fmu_path):
 
 
 def test_paper_numbers_are_in_the_expected_basin(paper_run):
-    """The paper's identifier is bimodal (model.md §3): the good basin gives ~2.3 % (alvarez2002)
+    """The paper's identifier is bimodal (docs/model.md §3): the good basin gives ~2.3 % (alvarez2002)
     and ~12 % (spencer1997); a bad basin gives ~20 %. Recovered parameters are finite and σ0 > 0."""
     _, res = paper_run
     a, s = res["presets"]["alvarez2002"]["paper"], res["presets"]["spencer1997"]["paper"]
@@ -146,10 +146,10 @@ def test_paper_numbers_are_in_the_expected_basin(paper_run):
 
 
 def test_bank_numbers_are_those_of_the_independent_implementation(paper_run):
-    """model.md §7 measured, on an independent implementation of exactly this algorithm with the
+    """docs/model.md §7 quotes, for an independent implementation of exactly this algorithm with the
     FMU's held-input semantics, 0.83 % (alvarez2002) and 1.42 % (spencer1997) on experiment 1, and
     12-16 % for spencer1997's experiment 2 with θ̂ frozen. The bank must also beat the paper's
-    identifier on experiment 1 and on the broadband scenario (model.md §6: a richer model)."""
+    identifier on experiment 1 and on the broadband scenario (docs/model.md §7: a richer model)."""
     _, res = paper_run
     a, s = (res["presets"][p]["bank"] for p in ("alvarez2002", "spencer1997"))
     assert 0.005 < a["exp1"]["nrmse"] <= 0.009
@@ -177,7 +177,7 @@ def _sliding_reference(preset: str, v: float) -> dict:
 
 
 def test_sliding_reference_is_the_one_quoted_in_the_spec():
-    """model.md §7 quotes 84 / 495 / 998 N and 1955 / 2257 / 2626 N·s/m for spencer1997 at 0 / 1 /
+    """docs/model.md §7 quotes 84 / 495 / 998 N and 1955 / 2257 / 2626 N·s/m for spencer1997 at 0 / 1 /
     2.25 V, k ≈ 4870 N/m and f0 = −71.5 N: the reference above and the package's agree with it."""
     ref = [_sliding_reference("spencer1997", v) for v in (0.0, 1.0, 2.25)]
     np.testing.assert_allclose([r["F_y"] for r in ref], [84, 495, 998], atol=0.7)
@@ -194,7 +194,7 @@ def test_bank_recovers_the_plant_sliding_values(paper_run, preset):
     """What the bank recovers at the end of experiment 1 is the plant: F_y and c at 0, 1, 2.25 V
     within 10 % of the sliding values (or 5 N for the tiny 33 N yield force of alvarez2002 at 0 V,
     1 % of its 1 V value); k within 15 % of r·k0 + k1 (that reference neglects the motion of y:
-    model.md's independent implementation is 11 % off too); f0 within 5 N of −k1·x0. The JSON's
+    docs/model.md §7's independent implementation is 11 % off too); f0 within 5 N of −k1·x0. The JSON's
     plant values are this reference."""
     _, res = paper_run
     r = res["presets"][preset]

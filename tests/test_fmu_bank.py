@@ -1,4 +1,4 @@
-"""The observer-bank identifier (model.md §7, interface.md last section) through fmpy, against the
+"""The observer-bank identifier (docs/model.md §7; its variables in docs/interface.md) through fmpy, against the
 independent numpy implementation in tests/bank_reference.py.
 
 Row convention (tests/fmu_harness.py): at each communication point t_i = i·Ts set the inputs,
@@ -40,7 +40,7 @@ import bank_reference as br
 from fmu_harness import PRESETS, Damper, FMICallException
 
 TS = 1e-3
-AMPLITUDE, OMEGA, VOLTAGE_OMEGA = 0.0115, 8.6 * math.pi, 1.2 * math.pi  # model.md §5, experiment 1
+AMPLITUDE, OMEGA, VOLTAGE_OMEGA = 0.0115, 8.6 * math.pi, 1.2 * math.pi  # docs/model.md §5, experiment 1
 WINDOW = (6.0, 36.0)  # s, NRMSE window (samples t_k in it)
 
 BANK_THETA = [f"bank_theta_{i}" for i in range(1, br.N_TERMS + 1)]
@@ -76,7 +76,7 @@ INVERSE_RTOL = 1e-12
 
 NRMSE_LIMIT = {"alvarez2002": 0.009, "spencer1997": 0.016}
 # Measured with bank_reference.py on the current FMU's plant force (held inputs, 1 ms):
-# 0.8255 % and 1.4228 %; model.md §7 reports 0.83 % and 1.42 %.
+# 0.8255 % and 1.4228 %; docs/model.md §7 reports 0.83 % and 1.42 %.
 NRMSE_SPEC = {"alvarez2002": 0.0083, "spencer1997": 0.0142}
 
 
@@ -104,7 +104,7 @@ def random_voltage(seed: int = 20020721):
 
 def missing_message(names) -> str:
     return (
-        "MRDamper.fmu lacks the observer-bank interface of interface.md (last section): "
+        "MRDamper.fmu lacks the observer-bank interface of docs/interface.md: "
         f"no variable(s) {', '.join(names)}"
     )
 
@@ -239,7 +239,7 @@ def worst(d: np.ndarray, scale) -> str:
 
 @pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
 def test_reference_reproduces_the_spec_on_the_plant_force(preset, runs):
-    """bank_reference.py on experiment 1's plant force reproduces model.md §7's NRMSE (two
+    """bank_reference.py on experiment 1's plant force reproduces docs/model.md §7's NRMSE (two
     digits: measured 0.8255 % and 1.4228 %), and the dead zone holds exactly the 7 samples at
     t = 2.5, 7.5, ..., 32.5 s, where ẋ ≈ 1e-16 m/s."""
     run = runs.exp1(preset)
@@ -273,7 +273,7 @@ def test_reference_sample_by_sample_equals_the_vectorised_run(runs):
 def sliding_values(p: dict, v: float) -> dict:
     """The Spencer plant's high-velocity sliding values at a constant voltage v (u = v).
 
-    From model.md §1: in steady sliding ż = 0 with z at its bound, z = z_b·sgn(ẋ − ẏ),
+    From docs/model.md §1: in steady sliding ż = 0 with z at its bound, z = z_b·sgn(ẋ − ẏ),
     z_b = (A/(γ+β))^(1/n) (Eq. 1b with sgn z = sgn(ẋ − ẏ): |z|ⁿ(γ + β) = A). Eq. (1a) gives
     (c0+c1)·ẏ = α·z + c0·ẋ + k0·(x − y), so by Eq. (1c)
 
@@ -303,7 +303,7 @@ def sliding_values(p: dict, v: float) -> dict:
 
 
 def test_sliding_values_reproduce_the_spec_brackets():
-    """The derivation above gives model.md §7's bracketed plant values for spencer1997:
+    """The derivation above gives the plant values of docs/model.md §7 for spencer1997:
     F_y 84/495/998 N, c 1955/2257/2626 N·s/m at 0/1/2.25 V, k ≈ 4870 N/m, f0 −71.5 N."""
     p = PRESETS["spencer1997"]
     for v, fy, c in ((0.0, 84, 1955), (1.0, 495, 2257), (2.25, 998, 2626)):
@@ -318,7 +318,7 @@ def test_reference_recovers_the_sliding_values(runs):
     """spencer1997, experiment 1 (held inputs): the reference's F_y(0), F_y(1), c(0), c(1) are
     within 10 % of the plant's sliding values and f0 within 5 N of −k1·x0. Measured: F_y 88.0 /
     482.6 N (sliding 83.9 / 495.2), c 1948 / 2309 N·s/m (1955 / 2257), f0 −70.83 N (−71.5).
-    (model.md's 90/469 N, 1939/2361 N·s/m, k 4330 N/m, f0 −70.9 N are the continuous-input
+    (docs/model.md §7's 90/469 N, 1939/2361 N·s/m, k 4330 N/m, f0 −70.9 N are the continuous-input
     case: the reference gives exactly those, 90.1/469.1/942.9 and 1939/2361/2889, on a plant driven
     with first-order input derivatives.)"""
     run = runs.exp1("spencer1997")
@@ -340,7 +340,7 @@ def test_reference_recovers_the_sliding_values(runs):
 
 
 def test_bank_parameter_start_values(model_description):
-    """The reference's defaults are the FMU's start values (interface.md)."""
+    """The reference's defaults are the FMU's start values (docs/interface.md)."""
     md = {v.name: v for v in model_description.modelVariables}
     missing = [n for n in BANK_PARAMETERS if n not in md]
     assert not missing, missing_message(missing)
@@ -573,11 +573,11 @@ def test_fmu_bank_parameters_take_effect(runs):
 
 
 def test_fmu_outputs_of_the_other_model_stay_put(runs):
-    """interface.md: with the bank the paper's θ̂, σ's, a's and z_hat stay at their start values;
+    """docs/interface.md: with the bank the paper's θ̂, σ's, a's and z_hat stay at their start values;
     with the paper model bank_theta_* stay 0, stiffness_hat = force_offset = 0, and yield_force =
     θ̂1·v/κ(v) and post_yield_damping the steady-sliding slope of Eq. 6 with the observer's
     rate, θ̂4 − (θ̂2 + θ̂3·v)/κ(v) (§3: σ̂1 = max(θ̂4 − σ2, σ1_min), κ = max((θ̂2 + θ̂3·v)/σ̂1,
-    κ_min)), at the latest sample's v. This is interface.md's θ̂4 − σ̂1 while κ > κ_min; below,
+    κ_min)), at the latest sample's v. This is docs/interface.md's θ̂4 − σ̂1 while κ > κ_min; below,
     the clamped κ is the rate the observer runs with, so it is what steady sliding gives."""
     runs.require_bank()
     bank = runs.exp1("alvarez2002")
@@ -590,7 +590,7 @@ def test_fmu_outputs_of_the_other_model_stay_put(runs):
     paper = runs.jumping_voltage(1)
     for name in (*BANK_THETA, "stiffness_hat", "force_offset"):
         assert np.all(paper.out[name] == 0.0), f"identifier_model 1: {name} is not 0"
-    sigma2, sigma1_min, kappa_min = 2060.0, 100.0, 4000.0  # the FMU's start values (interface.md)
+    sigma2, sigma1_min, kappa_min = 2060.0, 100.0, 4000.0  # the FMU's start values (docs/interface.md)
     th = np.column_stack([paper.sample(f"theta{i}") for i in range(1, 5)])
     v = np.maximum(paper.inputs[: paper.n, 2], 0.0)
     sigma1_hat = np.maximum(th[:, 3] - sigma2, sigma1_min)

@@ -1,4 +1,4 @@
-"""The packaged FMU as an importer sees it: fmpy's validation, the interface.md contract in the
+"""The packaged FMU as an importer sees it: fmpy's validation, the interface contract (docs/interface.md) in the
 model description, and fmpy.simulate_fmu with the default experiment."""
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ IDENTIFIER = {
     "kappa_min": ("Real", "fixed", 4000.0),
     "covariance_trace_max": ("Real", "fixed", 1e4),
     "tolerance": ("Real", "fixed", None),  # chosen by the implementation
-    # beyond interface.md: the excitation dead zone of issue 6 (0 switches it off)
+    # beyond the paper: the excitation dead zone (docs/model.md §3; 0 switches it off)
     "excitation_min": ("Real", "fixed", 1.0),
-    # the observer bank (interface.md's last section)
+    # the observer bank (docs/model.md §7)
     "identifier_model": ("Integer", "fixed", 1.0),
     "bank_rate_1": ("Real", "fixed", 3000.0),
     "bank_rate_2": ("Real", "fixed", 10000.0),
@@ -43,7 +43,7 @@ IDENTIFIER = {
     "bank_rate_4": ("Real", "fixed", 100000.0),
     "bank_P0": ("Real", "fixed", 100.0),
     "bank_covariance_trace_max": ("Real", "fixed", 1e6),
-    # beyond interface.md: a bank identified before, frozen (experiment 2 of the bank)
+    # a bank identified before, frozen (docs/model.md §7; experiment 2 of the bank)
     **{f"bank_theta_start_{i}": ("Real", "fixed", 0.0) for i in range(1, 21)},
 }
 UNITS = {
@@ -69,7 +69,7 @@ UNITS = {
     "force_offset": "N",
     "F_hat_v0": "N",
     "dF_hat_dv": "N/V",
-    # the SI unit of each term's coefficient (model.md §7 order): observer 1, then x and 1
+    # the SI unit of each term's coefficient (docs/model.md §7 order): observer 1, then x and 1
     "bank_theta_1": "N/m",
     "bank_theta_2": "N/(m.V)",
     "bank_theta_3": "N.s/m2",
@@ -127,7 +127,7 @@ def test_model_description_is_the_interface_contract(model_description):
         assert (var.causality, var.variability, var.type) == ("parameter", variability, type_), name
         if start is not None:
             got = str(var.start).lower() if type_ == "Boolean" else float(var.start)
-            assert got == start, f"{name}: start {var.start!r}, interface.md says {start!r}"
+            assert got == start, f"{name}: start {var.start!r}, docs/interface.md says {start!r}"
     units = {u.name for u in md.unitDefinitions}
     for var in md.modelVariables:
         if var.type == "Real":
@@ -142,7 +142,7 @@ def test_model_description_is_the_interface_contract(model_description):
     assert {"x", "xdot"} <= outputs["F"]
     for name in ("F_hat", "F_error", *THETA, "yield_force", "bank_theta_1"):
         assert not (outputs[name] & set(INPUTS)), f"{name} must not depend on inputs directly"
-    # the inverse model is evaluated at the current inputs (interface.md)
+    # the inverse model is evaluated at the current inputs (docs/interface.md)
     assert outputs["F_hat_v0"] == {"x", "xdot"} and outputs["dF_hat_dv"] == {"xdot"}
     assert {u.variable.name for u in md.initialUnknowns} == set(OUTPUTS)
 

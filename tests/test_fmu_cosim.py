@@ -320,7 +320,7 @@ def test_accumulated_communication_points_are_accepted(cli, damper):
 def test_constant_step_importer_loop_agrees_within_the_integrator_tolerance(cli, damper):
     """The usual importer loop (t += h, h = 0.001 exactly) gives steps that differ from the
     CLI's t_{i+1} - t_i in the last bits: a different problem for the adaptive integrator, so
-    the plant agrees within its error bound (model.md §4: 1e-6 relative L2), not bitwise."""
+    the plant agrees within its error bound (docs/model.md §4: 1e-6 relative L2), not bitwise."""
     table = cli.exp1().head(5001)
     inputs = table.cols(INPUTS).tolist()
     d = damper("importer")

@@ -1,4 +1,4 @@
-"""Every bad input of interface.md gives fmi2Error with a logged message, and the process (and
+"""Every bad input of docs/interface.md gives fmi2Error with a logged message, and the process (and
 the instance, after fmi2Reset or fmi2SetFMUstate as the standard allows) lives on."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Debug logging through fmpy (issue 13): which categories reach the logger for each
+"""Debug logging through fmpy: which categories reach the logger for each
 combination of fmi2Instantiate's loggingOn and fmi2SetDebugLogging(loggingOn, categories).
 
 FMI 2.0 §2.1.5: loggingOn = fmi2False switches debug logging off; fmi2True with nCategories = 0
@@ -63,7 +63,7 @@ COMBINATIONS = [
 )
 def test_each_combination_gives_exactly_its_categories(damper, at_instantiation, on, categories, expected):
     """The result depends only on the last fmi2SetDebugLogging, not on fmi2Instantiate's
-    loggingOn (issue 13: after loggingOn = fmi2True a category list was ignored)."""
+    loggingOn (a reported bug: after loggingOn = fmi2True a category list was ignored)."""
     d = damper("combination", logging_on=at_instantiation)
     d.fmu.setDebugLogging(on, categories)
     assert exercise(d) == expected

@@ -36,7 +36,7 @@ def assert_matches(rows, table, what, first_row=0):
 
 
 def exp1_inputs(t: float):
-    """model.md §5 experiment 1, evaluated like the CLI does (src/model/scenario.rs)."""
+    """docs/model.md §5 experiment 1, evaluated like the CLI does (src/model/scenario.rs)."""
     a, w, wv = 0.0115, 8.6 * math.pi, 1.2 * math.pi
     return (a * math.sin(w * t), a * w * math.cos(w * t), abs(math.sin(wv * t)))
 
@@ -50,7 +50,7 @@ BANK_THETA = [f"bank_theta_{i}" for i in range(1, 21)]
 
 @pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
 def test_paper_exp1_with_the_bank_matches_cli(preset, cli, damper):
-    """identifier_model = 2 (model.md §7) through the FMU and `mrdamper --identifier bank`."""
+    """identifier_model = 2 (docs/model.md §7) through the FMU and `mrdamper --identifier bank`."""
     table = cli.exp1(preset, "bank")
     times = table.col("time").tolist()
     d = damper(f"exp1-bank-{preset}")

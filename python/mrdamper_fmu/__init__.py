@@ -1,6 +1,6 @@
 """Python helpers for MRDamper.fmu: an MR damper (Spencer et al. 1997 Bouc-Wen model) with online
 identification of a LuGre model with voltage (Alvarez & Jiménez 2002) or of the observer bank of
-model.md §7, FMI 2.0 Co-Simulation.
+docs/model.md §7, FMI 2.0 Co-Simulation.
 
     import mrdamper_fmu as mr
     res = mr.run_paper_exp1("alvarez2002")       # dict of numpy arrays keyed by interface names

@@ -2,7 +2,7 @@
 
 ``DamperFMU`` wraps one fmpy ``FMU2Slave`` instance with the calls a co-simulation master needs
 (set inputs, ``fmi2DoStep``, read outputs) on pre-built ctypes buffers, so the per-step overhead is a
-few microseconds. Variable names are those of shared/spec/interface.md.
+few microseconds. Variable names are those of docs/interface.md.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Figures of the paper reproduction (Alvarez & Jiménez 2002, Figs. 2-6), with the paper's LuGre
-identifier and the observer bank of model.md §7 side by side; those of the building co-simulation
+identifier and the observer bank of docs/model.md §7 side by side; those of the building co-simulation
 are in ``building_plots``. Each function returns a matplotlib Figure; ``save(fig, path)`` writes a
 PNG (without a timestamp or version: the same data give the same bytes).
 
@@ -29,7 +29,7 @@ VOLT_COLORS = ("tab:blue", "tab:orange", "tab:green")
 # One style per identifier model (the same in every figure).
 MODEL = {
     "paper": dict(color="tab:red", ls="--", label="paper identifier (LuGre, Eq. 6)"),
-    "bank": dict(color="tab:blue", ls="-.", label="observer bank (model.md §7)"),
+    "bank": dict(color="tab:blue", ls="-.", label="observer bank (docs/model.md §7)"),
 }
 SHORT = {"paper": "paper", "bank": "bank"}
 RECOVERED_VOLTAGES = (0.0, 1.0, 2.25)
@@ -222,7 +222,7 @@ def _fit_late(a, t, ys, t_from=2.0, pads=(0.1, 0.1)):
 
 def fig_exp1_bank_recovered(exp1_bank: Mapping, preset: str, rates=None):
     """Fig. 3 for the observer bank: its 20 θ's carry no physical meaning one by one, so this shows
-    what they say about the damper over time (model.md §7): the yield force F_y(v) and the
+    what they say about the damper over time (docs/model.md §7): the yield force F_y(v) and the
     post-yield damping c(v) at 0, 1 and 2.25 V, the stiffness k and the force offset f0, each
     against the plant's high-velocity sliding values (dotted)."""
     plt = _plt()

@@ -1,4 +1,4 @@
-"""The plant parameter sets of shared/spec/model.md §1 as FMU start-value dicts (SI units).
+"""The plant parameter sets of docs/model.md §1 as FMU start-value dicts (SI units).
 
 This is the single Python source of the presets; ``tests/test_examples_presets.py`` runs the FMU
 with each dict and compares against ``mrdamper simulate --preset NAME`` (the Rust source).

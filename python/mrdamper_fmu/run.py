@@ -1,5 +1,5 @@
-"""Whole runs of the FMU: from arrays or a CSV, the paper's two experiments (model.md §5) and the
-broadband scenario, with either identifier model (``identifier="paper"`` or ``"bank"``, model.md §7).
+"""Whole runs of the FMU: from arrays or a CSV, the paper's two experiments (docs/model.md §5) and the
+broadband scenario, with either identifier model (``identifier="paper"`` or ``"bank"``, docs/model.md §7).
 
 Every run follows the row convention of the reference CLI (``mrdamper simulate``): for each
 communication point t_i set the inputs for t_i, read all outputs (row i), then step to t_{i+1}.
@@ -83,7 +83,7 @@ def write_csv(result: Mapping, path: str | os.PathLike, columns: Sequence[str] |
 
 
 # ---------------------------------------------------------------------------------------------
-# identifier models (model.md §3 and §7)
+# identifier models (docs/model.md §3 and §7)
 
 IDENTIFIERS = {"paper": 1, "bank": 2}  # name → FMU parameter identifier_model
 IDENTIFIER_NAMES = tuple(IDENTIFIERS)
@@ -148,7 +148,7 @@ def simulate(time, x, xdot, v=None, F_measured=None, *, start_values: Mapping | 
 
     ``v`` defaults to 0 V, ``F_measured`` to 0 (only used with ``identifier_source = 2``).
     ``identifier`` = "paper" (the paper's LuGre identifier) or "bank" (the observer bank of
-    model.md §7) sets the parameter ``identifier_model`` (1 or 2); ``None`` leaves it to
+    docs/model.md §7) sets the parameter ``identifier_model`` (1 or 2); ``None`` leaves it to
     ``start_values`` (default: the FMU's start value, the paper's). An ``identifier_model`` in
     ``start_values`` that disagrees with ``identifier`` is a ValueError.
     Returns {"time", "x", "xdot", "v", "F_measured", "F", "F_hat", ...} as float64 arrays of
@@ -194,7 +194,7 @@ def simulate_csv(path: str | os.PathLike, **kw) -> Result:
 
 
 # ---------------------------------------------------------------------------------------------
-# the paper's experiments (model.md §5, src/model/scenario.rs)
+# the paper's experiments (docs/model.md §5, src/model/scenario.rs)
 
 EXP1_DURATION = 36.0
 EXP1_AMPLITUDE = 0.0115  # m
@@ -418,11 +418,11 @@ def sample_aligned(result: Mapping, sample_period: float = 1e-3) -> Result:
 
 
 # ---------------------------------------------------------------------------------------------
-# what the identified models say about the damper, and what the plant is (model.md §7)
+# what the identified models say about the damper, and what the plant is (docs/model.md §7)
 
 
 def bank_recovered(theta, v, rates: Sequence[float] = BANK_RATES) -> dict:
-    """The recovered quantities of the observer bank (model.md §7) from its 20 θ's (physical
+    """The recovered quantities of the observer bank (docs/model.md §7) from its 20 θ's (physical
     units, ``bank_theta_1..20``; or an array of shape (..., 20), e.g. θ̂ over time) at the
     voltage(s) ``v``: {"yield_force": F_y(v) = Σ_j (θ_zj + θ_zvj·v)/κ_j, "post_yield_damping":
     c(v) = θ_xd + θ_xdv·v − Σ_j (θ_azj + θ_azvj·v)/κ_j, "stiffness": k = θ_x, "force_offset":

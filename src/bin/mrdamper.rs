@@ -517,7 +517,7 @@ fn run(options: Options) -> Result<(), CliError> {
             }
         }
         Mode::Scenario(name) if name == "paper-exp2" => {
-            // θ̂ frozen at the end of experiment 1 (model.md §5).
+            // θ̂ frozen at the end of experiment 1 (docs/model.md §5).
             let (_, exp1) =
                 scenario::run_paper_exp1(config, options.step).map_err(|e| e.to_string())?;
             let config2 = scenario::frozen_config(config, &exp1.outputs());

@@ -679,8 +679,9 @@ pub unsafe extern "C" fn fmi2SetString(
 /// `fmi2FMUstate` variable is expected, reads this initialized value, which is neither NULL nor
 /// any registered handle (it is odd; handles are aligned), and the call is refused without
 /// touching the state. Without it those bytes were whatever `ModelData`'s layout put there; in
-/// the build of issue 13 they were 0, read as NULL: fmi2FreeFMUstate returned fmi2OK doing
-/// nothing, and fmi2GetFMUstate wrote a new handle into the other instance's state.
+/// the release where the fmusim problem was reported they were 0, read as NULL:
+/// fmi2FreeFMUstate returned fmi2OK doing nothing, and fmi2GetFMUstate wrote a new handle into
+/// the other instance's state.
 #[repr(C)]
 struct Held {
     tag: usize,
@@ -1577,7 +1578,7 @@ mod tests {
         }
     }
 
-    /// Issue 13: after fmi2Instantiate(loggingOn = fmi2True),
+    /// Regression (a reported bug): after fmi2Instantiate(loggingOn = fmi2True),
     /// fmi2SetDebugLogging(fmi2True, 1, {"logStatusWarning"}) returned fmi2OK but logCalls and
     /// logEvents kept coming. Now only warnings (and errors, always) arrive.
     #[test]
@@ -1806,10 +1807,10 @@ mod tests {
         }
     }
 
-    /// Regression (issue 6): fmi2GetFMUstate and fmi2DeSerializeFMUstate given a handle where
-    /// the address of one is expected returned fmi2OK and wrote a new handle into the state's
-    /// first bytes (when they happened to be zero), corrupting it. Both now refuse it and touch
-    /// nothing (fmi2FreeFMUstate frees it: see the next test).
+    /// Regression (found in the robustness work): fmi2GetFMUstate and fmi2DeSerializeFMUstate
+    /// given a handle where the address of one is expected returned fmi2OK and wrote a new handle
+    /// into the state's first bytes (when they happened to be zero), corrupting it. Both now
+    /// refuse it and touch nothing (fmi2FreeFMUstate frees it: see the next test).
     #[test]
     fn a_state_passed_as_its_own_address_is_refused_where_it_would_be_written() {
         let log = Log::default();
@@ -1840,10 +1841,10 @@ mod tests {
         }
     }
 
-    /// Issue 13: the C fmusim of Reference-FMUs v0.0.39 calls fmi2FreeFMUstate(c, state)
-    /// instead of fmi2FreeFMUstate(c, &state). A live state of this instance passed so is
-    /// freed, with fmi2Warning and a message; anything else that is not the address of a
-    /// variable holding one of this instance's handles is still refused.
+    /// Interoperability (reported by a user): the C fmusim of Reference-FMUs v0.0.39 calls
+    /// fmi2FreeFMUstate(c, state) instead of fmi2FreeFMUstate(c, &state). A live state of this
+    /// instance passed so is freed, with fmi2Warning and a message; anything else that is not the
+    /// address of a variable holding one of this instance's handles is still refused.
     #[test]
     fn fmusim_frees_a_state_passed_as_itself() {
         let (log, log_b) = (Log::default(), Log::default());

@@ -239,7 +239,7 @@ pub struct ModelData {
     /// Input derivatives set before `fmi2ExitInitializationMode`, for the first step.
     pub derivatives: InputDerivatives,
     /// A derivative of `x` given for the next step: only checked against `xdot` (x follows
-    /// xdot inside a step, model.md §4).
+    /// xdot inside a step, docs/model.md §4).
     pub der_x: Option<f64>,
     /// `startTime` of `fmi2SetupExperiment` (default: the DefaultExperiment's).
     pub start_time: f64,
@@ -1030,7 +1030,7 @@ impl Instance {
 
     /// `fmi2SetRealInputDerivatives`: first-order derivatives of `xdot`, `v` and `F_measured`
     /// for the next step. A derivative of `x` is accepted but not used: x follows xdot inside a
-    /// step (model.md §4); `fmi2DoStep` warns if it differs from `xdot`.
+    /// step (docs/model.md §4); `fmi2DoStep` warns if it differs from `xdot`.
     pub fn set_real_input_derivatives(
         &mut self,
         vr: &[u32],
@@ -1140,7 +1140,7 @@ impl Instance {
         if let Some(dx) = self.data.der_x.take() {
             if (dx - xdot).abs() > 1e-9 * dx.abs().max(xdot.abs()).max(1e-12) {
                 self.warn(&format!(
-                    "the derivative of x given for this step ({dx}) differs from xdot = {xdot}: x follows xdot inside a step (model.md §4), the derivative of x was ignored"
+                    "the derivative of x given for this step ({dx}) differs from xdot = {xdot}: x follows xdot inside a step (docs/model.md §4), the derivative of x was ignored"
                 ));
             }
         }
@@ -1348,8 +1348,8 @@ mod tests {
         );
     }
 
-    /// Regression (issue 6): the message of a failed step said "(inputs far outside the
-    /// device's range?)" twice when the core's message already did.
+    /// Regression (found in the robustness work): the message of a failed step said "(inputs far
+    /// outside the device's range?)" twice when the core's message already did.
     #[test]
     fn a_failed_step_says_why_once() {
         // The Rosenbrock integrator copes with ẋ = 1e12 at the default tolerance; at the

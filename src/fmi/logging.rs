@@ -242,7 +242,7 @@ mod tests {
         }
     }
 
-    /// The issue-13 case: fmi2Instantiate(loggingOn = fmi2True), then
+    /// The reported case: fmi2Instantiate(loggingOn = fmi2True), then
     /// fmi2SetDebugLogging(fmi2True, 1, {"logStatusWarning"}) kept logCalls and logEvents on.
     #[test]
     fn a_category_list_after_instantiation_with_logging_on_narrows_it() {

@@ -61,7 +61,7 @@
 //! extended to the end of the last step (x follows xdot). `fmi2DoStep(t, h)` requires `t` to be
 //! the FMU's time within `min(1e-9·max(1, |t|), h/2)` and steps from the FMU's own time, so
 //! accumulated rounding in the master does not drift; any `h > 0` is allowed
-//! (`canHandleVariableCommunicationStepSize`). Inside a step the inputs follow model.md §4.
+//! (`canHandleVariableCommunicationStepSize`). Inside a step the inputs follow docs/model.md §4.
 //! `fmi2SetRealInputDerivatives` takes order 1 for `xdot`, `v`, `F_measured`, valid for the
 //! next step only; a derivative of `x` is accepted but not used (x follows xdot inside the
 //! step), and `fmi2DoStep` warns if it differs from `xdot`. Output derivatives and directional

@@ -111,7 +111,7 @@ pub enum OutputVar {
     Y,
     /// u.
     U,
-    /// θ̂ of the observer bank, term 0..=19 (model.md §7 order).
+    /// θ̂ of the observer bank, term 0..=19 (docs/model.md §7 order).
     BankTheta(usize),
     /// Steady-sliding yield force F_y(v).
     YieldForce,
@@ -182,7 +182,7 @@ pub enum Binding {
 /// One variable the code implements.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Known {
-    /// Interface name (interface.md).
+    /// Interface name (docs/interface.md).
     pub name: &'static str,
     /// Base type.
     pub ty: VarType,
@@ -243,7 +243,8 @@ const fn fixed(name: &'static str, v: IdentifierVar) -> Known {
     )
 }
 
-/// Every variable of interface.md with the type, causality and variability the code implements.
+/// Every variable of docs/interface.md with the type, causality and variability the code
+/// implements.
 /// A `static`, not a `const`: indexing a `const` array with a run-time index copies the whole
 /// array to the stack first (it was a tenth of fmi2SetReal/fmi2GetReal).
 pub static KNOWN: [Known; 104] = [

@@ -25,7 +25,7 @@ pub const MAGIC: [u8; 8] = *b"MRDSTATE";
 /// type in it) changes shape, and keep decoding the earlier ones.
 ///
 /// - 1: the paper's identifier only.
-/// - 2: the observer bank (model.md §7): `Config` gains the identifier model and the bank's
+/// - 2: the observer bank (docs/model.md §7): `Config` gains the identifier model and the bank's
 ///   settings, the run the bank's state and the latest sample's voltage.
 pub const FORMAT_VERSION: u32 = 2;
 
@@ -224,7 +224,7 @@ mod tests {
         assert!(deserialize(&[0xff; 200]).is_err());
     }
 
-    /// Regression (issue 6, found by the call-sequence fuzzer): a state taken before
+    /// Regression (found by the call-sequence fuzzer): a state taken before
     /// fmi2ExitInitializationMode with β > γ (allowed until then, checked at exit) serialized
     /// but was refused when deserialized ("inconsistent"), as was one with c0a = c1a = 0.
     #[test]
@@ -266,8 +266,8 @@ mod tests {
     }
 }
 
-/// States serialized by earlier releases must still be accepted (interface.md: "Serialized FMU
-/// states of earlier versions must still be accepted"). The fixtures were written by the
+/// States serialized by earlier releases must still be accepted (a promise of the interface:
+/// an FMU state saved by an earlier version must still load). The fixtures were written by the
 /// release before the observer bank (format version 1) from the runs rebuilt here; the current
 /// code must decode each into exactly the data the same calls give now.
 #[cfg(test)]

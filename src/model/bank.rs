@@ -1,5 +1,5 @@
-//! The observer-bank identifier (model.md §7, beyond the paper): four LuGre-type observers with
-//! fixed rates, a 20-term regressor that is linear in θ, and recursive least squares with a
+//! The observer-bank identifier (docs/model.md §7, beyond the paper): four LuGre-type observers
+//! with fixed rates, a 20-term regressor that is linear in θ, and recursive least squares with a
 //! forgetting factor on fixed-scaled quantities.
 //!
 //! The paper's identifier (§2-3) recovers its observer rate from θ̂, which makes it bimodal
@@ -35,8 +35,9 @@ pub const TERM_X: usize = TERM_XDOT + 2;
 /// Position of the constant 1.
 pub const TERM_ONE: usize = TERM_XDOT + 3;
 
-/// Scaling references of model.md §7: fixed a priori, the same for every experiment and
-/// parameter set. Unscaled, the regressor's condition number is ~1e14.
+/// Scaling references of docs/model.md §7: fixed a priori, the same for every experiment and
+/// parameter set. Unscaled, the normal matrix UᵀU of experiment 1 has a condition number of
+/// about 5e18, beyond what double precision resolves; scaled, about 6e8 (docs/model.md §7).
 pub mod reference {
     /// x_ref, m.
     pub const X: f64 = 0.01;
@@ -51,10 +52,10 @@ pub mod reference {
 /// Which identified model runs (FMU `identifier_model`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum IdentifierModel {
-    /// The paper's LuGre identifier, model.md §2-3 (code 1, the default).
+    /// The paper's LuGre identifier, docs/model.md §2-3 (code 1, the default).
     #[default]
     Paper,
-    /// The observer bank, model.md §7 (code 2).
+    /// The observer bank, docs/model.md §7 (code 2).
     Bank,
 }
 
@@ -89,7 +90,7 @@ impl IdentifierModel {
     }
 }
 
-/// Settings of the bank (model.md §7 defaults). λ, Ts, the force source, freezing and the
+/// Settings of the bank (docs/model.md §7 defaults). λ, Ts, the force source, freezing and the
 /// dead zone are shared with the paper's identifier ([`IdentifierSettings`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BankSettings {
@@ -99,7 +100,7 @@ pub struct BankSettings {
     pub p0: f64,
     /// Bound on trace(P) on the scaled θ.
     pub covariance_trace_max: f64,
-    /// θ̂(0) in physical units, model.md §7 order (e.g. a model identified before, frozen).
+    /// θ̂(0) in physical units, docs/model.md §7 order (e.g. a model identified before, frozen).
     pub theta_start: [f64; TERMS],
 }
 
@@ -143,7 +144,7 @@ pub const RATE_NAMES: [&str; OBSERVERS] =
     ["bank_rate_1", "bank_rate_2", "bank_rate_3", "bank_rate_4"];
 
 impl BankSettings {
-    /// Rejects values outside the ranges of interface.md, naming the parameter.
+    /// Rejects values outside the ranges of docs/interface.md, naming the parameter.
     pub fn validate(&self) -> Result<(), ParameterError> {
         for (name, &rate) in RATE_NAMES.iter().zip(&self.rates) {
             check(name, rate, "> 0", |v| v > 0.0)?;
@@ -161,7 +162,7 @@ impl BankSettings {
         Ok(())
     }
 
-    /// s_i of model.md §7: the product of the references of each term's factors, with
+    /// s_i of docs/model.md §7: the product of the references of each term's factors, with
     /// z_ref,j = 1/κ_j. The physical θ_i = θs_i·F_ref/s_i.
     pub fn scales(&self) -> [f64; TERMS] {
         use reference::{V, XDOT};
@@ -180,7 +181,7 @@ impl BankSettings {
     }
 }
 
-/// The quantities of the bank that carry physical meaning (model.md §7), at a voltage v.
+/// The quantities of the bank that carry physical meaning (docs/model.md §7), at a voltage v.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BankRecovered {
     /// F_y(v) = Σ_j (θ_zj + θ_zvj·v)/κ_j, N: the force of steady sliding at vanishing speed.
@@ -193,7 +194,7 @@ pub struct BankRecovered {
     pub force_offset: f64,
 }
 
-/// The identified force is affine in v at fixed x, ẋ and observer states (model.md §7):
+/// The identified force is affine in v at fixed x, ẋ and observer states (docs/model.md §7):
 /// F̂(v) = `f_hat_v0` + `df_hat_dv`·v. A semi-active controller inverts it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct InverseModel {
@@ -240,7 +241,7 @@ impl BankIdentifier {
         }
     }
 
-    /// The scaled regressor u = U/s of model.md §7, U = [ẑ_j, ẑ_j·v, −|ẋ|·ẑ_j, −|ẋ|·ẑ_j·v
+    /// The scaled regressor u = U/s of docs/model.md §7, U = [ẑ_j, ẑ_j·v, −|ẋ|·ẑ_j, −|ẋ|·ẑ_j·v
     /// (j = 1..4), ẋ, ẋ·v, x, 1] (the minus signs live in U, as in Eq. 13). ẑ_j/z_ref,j =
     /// κ_j·ẑ_j is in [−1, 1].
     #[inline]
@@ -264,7 +265,7 @@ impl BankIdentifier {
         u
     }
 
-    /// One sample (the order of model.md §3, on the scaled quantities of §7): u from ẑ_j(t_k)
+    /// One sample (the order of docs/model.md §3, on the scaled quantities of §7): u from ẑ_j(t_k)
     /// and the inputs at t_k, the a-priori F̂ = F_ref·uᵀθs(k−1), then the RLS update with
     /// forgetting and the trace cap. A non-finite target is skipped (counted), never fed
     /// into P. `v` is the voltage as the regressor uses it (non-negative).
@@ -317,7 +318,7 @@ impl BankIdentifier {
         // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as
         // (P_ij − (q_i·q_j)/d)·f: q_i·q_j = q_j·q_i exactly, so P stays exactly symmetric
         // while every column is computed the same (vectorizable) way. The new diagonal comes
-        // first: it decides the trace cap (model.md §7; without excitation P grows as λ^(−k)),
+        // first: it decides the trace cap (docs/model.md §7; without excitation P grows as λ^(−k)),
         // folded into the factor f, and whether the update is representable at all.
         let inverse_denominator = 1.0 / denominator;
         let q = pu.as_slice();
@@ -361,7 +362,7 @@ impl BankIdentifier {
         }
     }
 
-    /// Advances every ẑ_j over `h` seconds with ẋ held: the exact step of model.md §3 with the
+    /// Advances every ẑ_j over `h` seconds with ẋ held: the exact step of docs/model.md §3 with the
     /// fixed rate κ_j, ẑ⁺ = ẑ·e^(−c) + ẋ·h·(1 − e^(−c))/c, c = κ_j·|ẋ|·h.
     #[inline]
     pub fn advance_held(&mut self, settings: &BankSettings, xdot: f64, h: f64) {
@@ -394,14 +395,14 @@ impl BankIdentifier {
         }
     }
 
-    /// θ̂ in physical units, θ_i = θs_i·F_ref/s_i, in the order of model.md §7
+    /// θ̂ in physical units, θ_i = θs_i·F_ref/s_i, in the order of docs/model.md §7
     /// (FMU `bank_theta_1..20`).
     pub fn theta(&self, settings: &BankSettings) -> [f64; TERMS] {
         let s = settings.scales();
         std::array::from_fn(|i| self.theta_scaled[i] * reference::F / s[i])
     }
 
-    /// The recovered quantities of model.md §7 at the voltage v.
+    /// The recovered quantities of docs/model.md §7 at the voltage v.
     pub fn recovered(&self, settings: &BankSettings, v: f64) -> BankRecovered {
         let theta = self.theta(settings);
         let mut yield_force = 0.0;
@@ -449,7 +450,7 @@ impl BankIdentifier {
 }
 
 /// ẑ⁺ = ẑ·e^(−c) + travel·(1 − e^(−c))/c: the exact observer step over a travel with
-/// c = κ·|travel| (model.md §3). One expm1 gives both factors, keeping the small-c digits of
+/// c = κ·|travel| (docs/model.md §3). One expm1 gives both factors, keeping the small-c digits of
 /// (1 − e^(−c))/c → 1.
 #[inline]
 fn exact_step(z: f64, c: f64, travel: f64) -> f64 {

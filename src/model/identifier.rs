@@ -1,4 +1,4 @@
-//! Online identification of the LuGre model with voltage (model.md §2-3, Eqs. 5-17):
+//! Online identification of the LuGre model with voltage (docs/model.md §2-3, Eqs. 5-17):
 //! the nonlinear observer for ẑ (Eq. 12), the regressor Û (Eq. 13), recursive least squares
 //! with a forgetting factor (Eq. 14) and the recovery of the physical parameters (Eq. 17).
 
@@ -40,7 +40,7 @@ impl ForceSource {
     }
 }
 
-/// Identifier settings, with the defaults of model.md §3.
+/// Identifier settings, with the defaults of docs/model.md §3.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IdentifierSettings {
     /// false freezes θ̂ and P; the observer and F̂ keep running.
@@ -95,7 +95,7 @@ pub(crate) fn check_forgetting_factor(lambda: f64) -> Result<(), ParameterError>
 pub const EXCITATION_MIN_DEFAULT: f64 = 1.0;
 
 impl IdentifierSettings {
-    /// Rejects values outside the ranges of interface.md, naming the parameter.
+    /// Rejects values outside the ranges of docs/interface.md, naming the parameter.
     pub fn validate(&self) -> Result<(), ParameterError> {
         check_forgetting_factor(self.forgetting_factor)?;
         check("sample_period", self.sample_period, "> 0", |v| v > 0.0)?;
@@ -204,7 +204,7 @@ pub struct Identifier {
 }
 
 /// Regressor Û of Eq. (13): [ẑ·v, −|ẋ|·ẑ, −|ẋ|·ẑ·v, ẋ]ᵀ (the minus signs live in Û, so that
-/// θ2, θ3 > 0 for a physical damper, model.md §2).
+/// θ2, θ3 > 0 for a physical damper, docs/model.md §2).
 #[inline]
 pub fn regressor(z_hat: f64, xdot: f64, v: f64) -> Vector4 {
     let abs_xdot_z = xdot.abs() * z_hat;
@@ -230,7 +230,7 @@ impl Identifier {
     }
 
     /// The observer rate κ = clamp((θ̂2 + θ̂3·v)/σ̂1, κ_min, ∞) with σ̂1 = max(θ̂4 − σ2, σ1_min)
-    /// (model.md §3; = σ̂0·â0·(1 + â1·v) by Eq. 7).
+    /// (docs/model.md §3; = σ̂0·â0·(1 + â1·v) by Eq. 7).
     #[inline]
     pub fn observer_rate(&self, settings: &IdentifierSettings, v: f64) -> f64 {
         let sigma1_hat = (self.theta[3] - settings.sigma2).max(settings.sigma1_min);
@@ -239,7 +239,7 @@ impl Identifier {
         kappa.max(settings.kappa_min)
     }
 
-    /// One identifier sample (model.md §3, order within a sample): Û from ẑ(t_k) (Eq. 13), the
+    /// One identifier sample (docs/model.md §3, order within a sample): Û from ẑ(t_k) (Eq. 13), the
     /// a-priori prediction F̂ = Ûᵀθ̂(k−1), then the RLS update of Eq. (14) with the normalized
     /// trace cap. A non-finite target is skipped (counted), never fed into P.
     pub fn sample(&mut self, settings: &IdentifierSettings, xdot: f64, v: f64, target: f64) {
@@ -259,9 +259,9 @@ impl Identifier {
         // Dead zone: without excitation (Û ≈ 0: ẋ = 0 and ẑ·v = 0) the update would only
         // divide P by λ, winding it up towards the trace cap, and the first samples after the
         // excitation returns would then throw θ̂ far off. Ûᵀ·P0·Û is Û measured in the units
-        // P0 normalizes (≈ 1e9 along the paper's experiments, ≥ 1e5 even at a velocity
-        // reversal), so a threshold of 1 catches only a regressor that is zero for practical
-        // purposes.
+        // P0 normalizes (≈ 1e9 along the paper's experiments, and at least 5e2 on experiment
+        // 1 wherever ẋ is not exactly 0), so a threshold of 1 catches only a regressor that is
+        // zero for practical purposes.
         let p0 = &settings.p0_diagonal;
         let excitation: f64 = (0..4).map(|i| u[i] * u[i] * p0[i]).sum();
         if excitation < settings.excitation_min {
@@ -288,7 +288,7 @@ impl Identifier {
             }
         }
         let mut p = Matrix4::from(columns);
-        // Trace cap on the normalized covariance P0^(-1/2)·P·P0^(-1/2) (model.md §3 table):
+        // Trace cap on the normalized covariance P0^(-1/2)·P·P0^(-1/2) (docs/model.md §3 table):
         // without excitation P grows as λ^(-k); scaling keeps it finite and well-conditioned.
         let normalized_trace: f64 = (0..4).map(|i| p[(i, i)] / p0[i]).sum();
         if normalized_trace > settings.covariance_trace_max {
@@ -310,7 +310,7 @@ impl Identifier {
         }
     }
 
-    /// Advances ẑ over `h` seconds with ẋ and v held (model.md §3): the exact solution
+    /// Advances ẑ over `h` seconds with ẋ and v held (docs/model.md §3): the exact solution
     /// ẑ⁺ = ẑ·e^(−c) + ẋ·h·(1 − e^(−c))/c, c = κ·|ẋ|·h, unconditionally stable.
     #[inline]
     pub fn advance_observer_held(
@@ -362,7 +362,7 @@ impl Identifier {
         regressor(self.z_hat, xdot, v).dot(&self.theta)
     }
 
-    /// The inverse model of Eq. (6) at ẋ and the current ẑ (model.md §7): F̂ is affine in v,
+    /// The inverse model of Eq. (6) at ẋ and the current ẑ (docs/model.md §7): F̂ is affine in v,
     /// F̂_0 = −θ̂2·|ẋ|·ẑ + θ̂4·ẋ and ∂F̂/∂v = θ̂1·ẑ − θ̂3·|ẋ|·ẑ, read off the regressor (Eq. 13)
     /// at v = 0 and v = 1 so that F̂_0 + (∂F̂/∂v)·v is the sample's prediction to rounding.
     pub fn inverse_model(&self, xdot: f64) -> InverseModel {
@@ -374,7 +374,7 @@ impl Identifier {
         }
     }
 
-    /// The steady-sliding limits of Eq. (6) with the observer's rate κ(v) (interface.md): with
+    /// The steady-sliding limits of Eq. (6) with the observer's rate κ(v) (docs/model.md §7): with
     /// ẑ at its fixed point sign(ẋ)/κ, F̂ = θ̂1·v/κ·sign(ẋ) + (θ̂4 − (θ̂2 + θ̂3·v)/κ)·ẋ. The
     /// yield force is θ̂1·v/κ(v); the slope is θ̂4 − σ̂1 while κ is above κ_min, and uses the
     /// clamped κ below. No stiffness or offset term: both 0. With κ_min = 0 the rate can be

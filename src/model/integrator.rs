@@ -1,4 +1,4 @@
-//! Error-controlled integration across one segment of a communication step (model.md §4).
+//! Error-controlled integration across one segment of a communication step (docs/model.md §4).
 //!
 //! The default plant integrator is the Rosenbrock method of [`super::rosenbrock`]; this module
 //! holds the shared pieces and the explicit alternative, kept as an independent cross-check:

@@ -2,7 +2,7 @@
 //! adapter around [`Simulation`]).
 //!
 //! Equation numbers are those of Alvarez & Jiménez (2002) as laid out in
-//! `shared/spec/model.md`.
+//! `docs/model.md`.
 
 pub mod bank;
 pub mod identifier;

@@ -1,4 +1,4 @@
-//! Plant parameters of the Spencer et al. (1997) Bouc-Wen MR damper (model.md §1, Eqs. 1-3),
+//! Plant parameters of the Spencer et al. (1997) Bouc-Wen MR damper (docs/model.md §1, Eqs. 1-3),
 //! the two named presets, and their validation.
 
 use serde::{Deserialize, Serialize};
@@ -39,7 +39,7 @@ pub struct PlantParameters {
     pub eta: f64,
 }
 
-/// A named parameter set of model.md §1.
+/// A named parameter set of docs/model.md §1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Preset {
     /// The paper's Table 1 with the transcription's dropped zeros restored (the default).
@@ -65,7 +65,7 @@ impl Preset {
         Preset::ALL.into_iter().find(|p| p.name() == name)
     }
 
-    /// The preset's parameter values (model.md §1 table).
+    /// The preset's parameter values (docs/model.md §1 table).
     pub fn parameters(self) -> PlantParameters {
         match self {
             Preset::Alvarez2002 => PlantParameters {
@@ -188,7 +188,8 @@ impl PlantParameters {
         Ok(())
     }
 
-    /// The bound of |z| once the Bouc-Wen element has saturated, (A/(γ+β))^(1/n) (model.md §1).
+    /// The bound of |z| once the Bouc-Wen element has saturated, (A/(γ+β))^(1/n)
+    /// (docs/model.md §1).
     pub fn z_bound(&self) -> f64 {
         let base = self.a / (self.gamma + self.beta);
         // Called once per integration segment: spare the presets' n = 2 a `powf`.
@@ -212,7 +213,7 @@ impl PlantParameters {
         Some(())
     }
 
-    /// The interface names of the plant parameters, in the order of interface.md.
+    /// The interface names of the plant parameters, in the order of docs/interface.md.
     pub const NAMES: [&'static str; 14] = [
         "c0a", "c0b", "k0", "c1a", "c1b", "k1", "x0", "alpha_a", "alpha_b", "gamma", "beta", "A",
         "n", "eta",

@@ -1,4 +1,4 @@
-//! The Spencer Bouc-Wen MR damper (model.md §1): Eqs. (1a)-(1c), (2) and (3).
+//! The Spencer Bouc-Wen MR damper (docs/model.md §1): Eqs. (1a)-(1c), (2) and (3).
 
 use super::params::PlantParameters;
 use serde::{Deserialize, Serialize};
@@ -15,7 +15,7 @@ pub struct PlantState {
 }
 
 impl PlantState {
-    /// The initial state of model.md §1: `y(0) = x(0)`, `z(0) = 0`, `u(0) = 0`.
+    /// The initial state of docs/model.md §1: `y(0) = x(0)`, `z(0) = 0`, `u(0) = 0`.
     pub fn initial(x: f64) -> Self {
         PlantState {
             y: x,
@@ -113,7 +113,7 @@ impl PlantParameters {
 }
 
 /// A voltage that varies linearly over a step, `v(τ) = v0 + slope·τ`, clipped at 0 because
-/// an MR damper's voltage is non-negative (model.md §1: `v < 0` is treated as 0).
+/// an MR damper's voltage is non-negative (docs/model.md §1: `v < 0` is treated as 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VoltageRamp {
     /// v at τ = 0, V (already non-negative).

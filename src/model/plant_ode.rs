@@ -1,6 +1,6 @@
 //! The plant (and, with input derivatives, the observer) as ODE systems over one segment of a
 //! communication step: Eqs. (1a), (1b), (3) and (12), with the inputs extended from the
-//! segment start as model.md §4 prescribes (x = x0 + ẋ0·τ + ½ẍ·τ², ẋ = ẋ0 + ẍ·τ, v linear).
+//! segment start as docs/model.md §4 prescribes (x = x0 + ẋ0·τ + ½ẍ·τ², ẋ = ẋ0 + ẍ·τ, v linear).
 
 use super::identifier::{Identifier, IdentifierSettings};
 use super::integrator::OdeSystem;

@@ -3,7 +3,7 @@
 //! Rosenbrock methods*, ACM TOMS 8(2), 1982; γ = 1/2).
 //!
 //! Why: along the paper's experiments the plant's fastest eigenvalue reaches −2.7e4 1/s
-//! (model.md §1). An explicit method's step is capped by stability there (DOPRI5: ≈ 0.12 ms,
+//! (docs/model.md §1). An explicit method's step is capped by stability there (DOPRI5: ≈ 0.12 ms,
 //! 36 right-hand sides per 1 ms step for `spencer1997`), while the solution is smooth on the
 //! scale of the excitation. A Rosenbrock method's step is set by accuracy alone. The fourth
 //! stage is evaluated at the third stage's point, so a step costs three right-hand sides (one

@@ -1,4 +1,4 @@
-//! The paper's experiments (model.md §5) and a driver that runs any input sequence through a
+//! The paper's experiments (docs/model.md §5) and a driver that runs any input sequence through a
 //! [`Simulation`] with the same call order an FMI master uses.
 
 use super::simulation::{Config, Inputs, Outputs, Simulation, SimulationError};
@@ -15,7 +15,7 @@ pub mod paper_exp1 {
     pub const OMEGA: f64 = 8.6 * PI;
     /// Voltage angular frequency, rad/s (1.2π).
     pub const VOLTAGE_OMEGA: f64 = 1.2 * PI;
-    /// NRMSE window of model.md §3, s.
+    /// NRMSE window of docs/model.md §3, s.
     pub const NRMSE_WINDOW: (f64, f64) = (6.0, 36.0);
 
     /// The inputs at time t (F_measured unused: 0).
@@ -158,7 +158,7 @@ pub fn run(
 }
 
 /// Runs experiment 1 on a grid of step `step` and returns the rows and the final simulation
-/// (which tracked the NRMSE window of model.md §3).
+/// (which tracked the NRMSE window of docs/model.md §3).
 pub fn run_paper_exp1(
     config: Config,
     step: f64,

@@ -1,5 +1,5 @@
 //! The simulation: plant + identifier advanced by communication steps with the co-simulation
-//! semantics of model.md §4. This is the one code path of the CLI, the Rust API and the FMU.
+//! semantics of docs/model.md §4. This is the one code path of the CLI, the Rust API and the FMU.
 
 use super::bank::{
     BankIdentifier, BankRecovered, BankSettings, IdentifierModel, InverseModel, TERMS,
@@ -15,11 +15,11 @@ use std::fmt;
 
 /// Default relative tolerance of the plant integrator. With the default Rosenbrock method the
 /// force then matches an independent tight-tolerance DOPRI5 run to a relative L2 error of
-/// 5e-8 (exp1) and 1.5e-7 (exp2) for both presets, inside the ≤ 1e-6 of model.md §4 with a
+/// 5e-8 (exp1) and 1.5e-7 (exp2) for both presets, inside the ≤ 1e-6 of docs/model.md §4 with a
 /// margin for other inputs (1e-5 would still give 4.3e-7). See `tests/core_physics.rs`.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 
-/// Input values at a communication point (interface.md inputs).
+/// Input values at a communication point (docs/interface.md inputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Inputs {
     /// x, m: relative displacement.
@@ -33,7 +33,7 @@ pub struct Inputs {
 }
 
 /// First time derivatives of the inputs for the next step (`fmi2SetRealInputDerivatives`,
-/// order 1). `x` has none of its own: it follows ẋ (model.md §4).
+/// order 1). `x` has none of its own: it follows ẋ (docs/model.md §4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct InputDerivatives {
     /// d(ẋ)/dt = ẍ, m/s².
@@ -55,7 +55,7 @@ impl InputDerivatives {
 pub struct Config {
     /// Bouc-Wen plant, Eqs. (1)-(3).
     pub plant: PlantParameters,
-    /// Identifier settings: the paper's LuGre identifier (model.md §3), and what both
+    /// Identifier settings: the paper's LuGre identifier (docs/model.md §3), and what both
     /// identifier models share (λ, Ts, force source, freezing, dead zone).
     pub identifier: IdentifierSettings,
     /// Relative tolerance of the plant integrator.
@@ -64,7 +64,7 @@ pub struct Config {
     pub method: Method,
     /// Which identified model runs.
     pub identifier_model: IdentifierModel,
-    /// The observer bank's settings (model.md §7), used when `identifier_model` is the bank.
+    /// The observer bank's settings (docs/model.md §7), used when `identifier_model` is the bank.
     pub bank: BankSettings,
 }
 
@@ -91,7 +91,7 @@ impl From<ConfigV1> for Config {
     }
 }
 
-/// Error-controlled integrators for the plant (both honour the tolerance of model.md §4).
+/// Error-controlled integrators for the plant (both honour the tolerance of docs/model.md §4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Method {
     /// Shampine's Rosenbrock 4(3), linearly implicit: the step is set by accuracy, not by
@@ -144,7 +144,7 @@ impl Config {
     }
 }
 
-/// All outputs of interface.md at the current time.
+/// All outputs of docs/interface.md at the current time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outputs {
     /// F, N: plant force, Eq. (1c), with the current inputs.
@@ -171,7 +171,7 @@ pub struct Outputs {
     pub y: f64,
     /// u, V.
     pub u: f64,
-    /// The bank's θ̂ in physical units, model.md §7 order (0 for the paper's model).
+    /// The bank's θ̂ in physical units, docs/model.md §7 order (0 for the paper's model).
     pub bank_theta: [f64; TERMS],
     /// Steady-sliding yield force at the latest sample's v, N.
     pub yield_force: f64,
@@ -187,7 +187,7 @@ pub struct Outputs {
     pub df_hat_dv: f64,
 }
 
-/// Number of outputs of interface.md.
+/// Number of outputs of docs/interface.md.
 pub const OUTPUT_COUNT: usize = 15 + TERMS + 6;
 
 impl Outputs {
@@ -576,11 +576,12 @@ pub const INPUT_LIMIT: f64 = 1e12;
 /// would overflow for subnormal h.
 const EULER_SEGMENT: f64 = 1e-12;
 
-/// Samples within this fraction of Ts of a step's end belong to the next step (model.md §4).
+/// Samples within this fraction of Ts of a step's end belong to the next step (docs/model.md §4).
 const SAMPLE_TIME_TOLERANCE: f64 = 1e-9;
 
 impl Simulation {
-    /// A run starting at `t_start` with the inputs at `t_start` (so that y(0) = x(0), model.md §1).
+    /// A run starting at `t_start` with the inputs at `t_start` (so that y(0) = x(0),
+    /// docs/model.md §1).
     pub fn new(config: Config, t_start: f64, inputs: Inputs) -> Result<Self, SimulationError> {
         config.validate()?;
         check("startTime", t_start, "a finite time", |_| true)?;
@@ -635,7 +636,7 @@ impl Simulation {
         &self.run.identifier
     }
 
-    /// The observer bank's state, when the configuration selects it (model.md §7).
+    /// The observer bank's state, when the configuration selects it (docs/model.md §7).
     pub fn bank(&self) -> Option<&BankIdentifier> {
         self.bank.as_ref()
     }
@@ -667,7 +668,7 @@ impl Simulation {
         }
     }
 
-    /// The bank's θ̂ in physical units (model.md §7 order; θ̂(0) before the first sample),
+    /// The bank's θ̂ in physical units (docs/model.md §7 order; θ̂(0) before the first sample),
     /// `None` with the paper's identifier.
     pub fn bank_theta(&self) -> Option<[f64; TERMS]> {
         let bank = self.bank.as_ref()?;
@@ -684,7 +685,7 @@ impl Simulation {
     }
 
     /// The inverse model at the current inputs x, ẋ, the observer state(s) at the current
-    /// time and the latest θ̂ (model.md §7): F̂(v) = F̂_0 + (∂F̂/∂v)·v is the prediction the
+    /// time and the latest θ̂ (docs/model.md §7): F̂(v) = F̂_0 + (∂F̂/∂v)·v is the prediction the
     /// next sample makes when it falls at the current time.
     #[inline]
     pub fn inverse_model(&self) -> InverseModel {
@@ -890,7 +891,7 @@ impl Simulation {
     }
 
     /// All outputs now. `F` uses the current inputs (it depends on x and ẋ through ẏ,
-    /// model.md §4); the identifier outputs are those of the latest sample.
+    /// docs/model.md §4); the identifier outputs are those of the latest sample.
     pub fn outputs(&self) -> Outputs {
         let id = &self.run.identifier;
         let r = &id.recovered;
@@ -920,7 +921,7 @@ impl Simulation {
     }
 
     /// Advances by one communication step of `h` seconds from the current time with the
-    /// within-step input semantics of model.md §4, processing the identifier samples in
+    /// within-step input semantics of docs/model.md §4, processing the identifier samples in
     /// [t, t + h). Afterwards the inputs stand extended to t + h and the derivatives are 0.
     /// On error nothing changes.
     pub fn step(&mut self, h: f64) -> Result<(), SimulationError> {
@@ -989,7 +990,7 @@ impl Simulation {
         Ok(())
     }
 
-    /// The inputs extended to τ seconds into the current step (model.md §4).
+    /// The inputs extended to τ seconds into the current step (docs/model.md §4).
     fn inputs_at(&self, tau: f64) -> Inputs {
         let i = &self.run.inputs;
         let d = &self.run.derivatives;
@@ -1001,7 +1002,7 @@ impl Simulation {
         }
     }
 
-    /// One identifier sample at τ into the step (model.md §3).
+    /// One identifier sample at τ into the step (docs/model.md §3).
     fn sample(&mut self, tau: f64, t_sample: f64) {
         let inputs = self.inputs_at(tau);
         let v = inputs.v.max(0.0);

@@ -239,7 +239,7 @@ impl Model {
         self.vals[position(name)]
     }
 
-    /// The cross-parameter rules of interface.md (−γ < β ≤ γ, c0a + c1a > 0).
+    /// The cross-parameter rules of docs/model.md §1 (−γ < β ≤ γ, c0a + c1a > 0).
     fn consistent(&self) -> Option<bool> {
         let (beta, gamma) = (self.val("beta")?, self.val("gamma")?);
         let (c0a, c1a) = (self.val("c0a")?, self.val("c1a")?);
@@ -403,7 +403,7 @@ impl Stats {
 const SENTINEL: u64 = 0x7ff8_dead_beef_0bad;
 const SENTINEL_I: i32 = -0x2152_4111;
 
-/// Once a limitation of the plant integrators (reported in issue 6, fixed since: segments
+/// Once a limitation of the plant integrators (found in the robustness work, fixed since: segments
 /// below 1e-12 s take one Euler step, and a segment's first step is at least 1e-8 of it): a
 /// step below about 2.3e-308 failed, and a tiny step left a step-size hint too small for the
 /// next. While true, a step shorter than [`TINY_STEP`] marks the run as hostile (later steps
