@@ -295,9 +295,11 @@ def test_reset_then_rerun_equals_fresh_run(cli, damper):
 
 
 def test_accumulated_communication_points_are_accepted(cli, damper):
-    """Importers accumulate t += h: the FMU compares the communication point with a tolerance
-    and keeps its own time. Given the CLI's step sizes, a drifting communication point must
-    change nothing."""
+    """Importers accumulate t += h: the FMU accepts a communication point within its tolerance
+    and steps from it (the master's time, not the FMU's own sum of step sizes, places the
+    identifier samples). Given the CLI's step sizes, a communication point drifting by < 1e-9 s
+    changes the plant within the integrator's tolerance only, and the identifier takes the same
+    samples from the same forces."""
     table = cli.exp1().head(5001)
     times, inputs = table.col("time").tolist(), table.cols(INPUTS).tolist()
     d = damper("accumulated")
@@ -312,8 +314,13 @@ def test_accumulated_communication_points_are_accepted(cli, damper):
         d.set_inputs(inputs[i])
         rows.append(d.outputs())
     assert 0.0 < max(drift) < 1e-9, max(drift)
-    problems = column_mismatches(np.array(rows), table.cols(OUTPUTS), OUTPUTS)
-    assert not problems, problems
+    rows = np.array(rows)
+    for name in ("F", "y", "z", "u"):
+        assert rel_l2(rows[:, COL[name]], table.col(name)) < 1e-6, name
+    # each row's sample is the CLI row's: its target force (F_hat + F_error) agrees to rounding
+    target = rows[:, COL["F_hat"]] + rows[:, COL["F_error"]]
+    expected = table.col("F_hat") + table.col("F_error")
+    assert np.max(np.abs(target - expected)) <= 1e-6 * np.max(np.abs(expected))
     assert not d.errors(), d.errors()
 
 

@@ -1117,7 +1117,7 @@ impl Instance {
             .as_mut()
             .expect("a simulation exists in stepComplete");
         let xdot = sim.inputs().xdot;
-        sim.step(h).map_err(|e| match e {
+        sim.step_from(t, h).map_err(|e| match e {
             SimulationError::Integration(_) => {
                 let e = e.to_string();
                 // the core's message may already say so
@@ -1508,6 +1508,29 @@ mod tests {
         inst.exit_initialization_mode().unwrap();
         inst.do_step(0.0, 0.01).unwrap();
         assert_eq!(inst.data.sim.as_ref().unwrap(), &reference);
+    }
+
+    /// The master's communication points place the steps among the identifier samples, not the
+    /// sum of the step sizes: with t_i = i·h passed as the points and h = 0.25 ms, the sample
+    /// at k·Ts is processed in the step that starts at it, on every step of 10 s. (Regression:
+    /// the FMU summed h itself, drifted from i·h by more than the samples' tolerance after
+    /// 5.5 s, and took each sample one step early from then on; found in the building example.)
+    #[test]
+    fn samples_follow_the_masters_communication_points() {
+        let mut inst = running();
+        let h = 2.5e-4;
+        for i in 0..40_000u64 {
+            inst.do_step(i as f64 * h, h).unwrap();
+            // samples k·1 ms with k·Ts < (i + 1)·h: ⌈(i + 1)/4⌉ of them
+            let expected = (i + 1).div_ceil(4);
+            let sim = inst.data.sim.as_ref().unwrap();
+            assert_eq!(
+                sim.sample_counts().0,
+                expected,
+                "after the step from t = {}",
+                i as f64 * h
+            );
+        }
     }
 
     /// The dependencies declared in ModelStructure are the true ones: perturbing a known

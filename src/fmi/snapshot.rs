@@ -305,7 +305,10 @@ mod earlier_releases {
             let t = k as f64 * 1e-3;
             let i = inputs(t);
             inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
-            inst.do_step(t, 1e-3).unwrap();
+            // the FMU's own time as the communication point: the release that wrote the
+            // fixture kept its sum of the step sizes (0.5000000000000003 s after 500 steps of
+            // 1 ms) where it now takes the master's t (0.5 s); the data must agree bit for bit
+            inst.do_step(inst.data.time(), 1e-3).unwrap();
         }
         inst.data
     }

@@ -338,6 +338,13 @@ pub enum SimulationError {
         /// The identifier's sample period, s.
         sample_period: f64,
     },
+    /// A step from a communication point that is not the current time.
+    NotTheCurrentTime {
+        /// The master's communication point, s.
+        t: f64,
+        /// The simulation's time, s.
+        time: f64,
+    },
     /// A restored state that no run can reach (e.g. a forged snapshot).
     InconsistentState(&'static str),
     /// A parameter outside its range.
@@ -365,6 +372,11 @@ impl fmt::Display for SimulationError {
                  V, N)"
             ),
             SimulationError::InconsistentState(what) => write!(f, "inconsistent state: {what}"),
+            SimulationError::NotTheCurrentTime { t, time } => write!(
+                f,
+                "currentCommunicationPoint = {t} is not the FMU's time {time} (steps must follow \
+                 each other; to go back, use fmi2SetFMUstate)"
+            ),
             SimulationError::StepTooLong { h, sample_period } => write!(
                 f,
                 "a step of {h} s would take {:.3e} identifier samples of {sample_period} s \
@@ -575,6 +587,10 @@ pub const INPUT_LIMIT: f64 = 1e12;
 /// plant's fastest time constant even for extreme inputs, and the implicit method's 1/(γ·h)
 /// would overflow for subnormal h.
 const EULER_SEGMENT: f64 = 1e-12;
+
+/// Relative distance (to max(1, |t|)) within which a master's communication point counts as the
+/// current time ([`Simulation::step_from`]; masters that accumulate t += h drift by rounding).
+pub const COMMUNICATION_POINT_TOLERANCE: f64 = 1e-9;
 
 /// Samples within this fraction of Ts of a step's end belong to the next step (docs/model.md §4).
 const SAMPLE_TIME_TOLERANCE: f64 = 1e-9;
@@ -953,6 +969,29 @@ impl Simulation {
                 Err(e)
             }
         }
+    }
+
+    /// [`Simulation::step`] from the communication point `t` of a master: the time is set to
+    /// `t` first, so that the master's communication points, not the running sum of the step
+    /// sizes, place the step among the identifier samples. (Summing a constant h drifts from
+    /// i·h by far more than the samples' tolerance: at h = 0.25 ms by 1e-12 s after 5.5 s, and
+    /// a sample then fell into the step before its own.) `t` must be within
+    /// [`COMMUNICATION_POINT_TOLERANCE`]·max(1, |t|) of the current time (and within h/2); on
+    /// error nothing changes.
+    pub fn step_from(&mut self, t: f64, h: f64) -> Result<(), SimulationError> {
+        let time = self.run.time;
+        let scale = t.abs().max(1.0);
+        if !((t - time).abs() <= COMMUNICATION_POINT_TOLERANCE * scale
+            && (t - time).abs() <= 0.5 * h)
+        {
+            return Err(SimulationError::NotTheCurrentTime { t, time });
+        }
+        self.run.time = t;
+        let result = self.step(h);
+        if result.is_err() {
+            self.run.time = time;
+        }
+        result
     }
 
     /// [`Simulation::step`] after its checks; `end` are the inputs extended to t + h.

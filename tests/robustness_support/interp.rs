@@ -2035,8 +2035,10 @@ impl<'s, S: Source> Interp<'s, S> {
             if self.slots[k].model.vals[position("identifier_model")] == Some(2.0) {
                 self.stats.bank_steps_ok += 1;
             }
+            // the FMU steps from the master's communication point (accepted within the
+            // tolerance), not from its own time
             let m = &mut self.slots[k].model;
-            m.time += h;
+            m.time = t + h;
             for name in ["x", "xdot", "v", "F_measured"] {
                 m.vals[position(name)] = None;
             }
