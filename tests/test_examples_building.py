@@ -134,7 +134,7 @@ def test_semi_active_voltage_is_the_clipped_inverse_model(inverse_runs, im):
 @pytest.mark.parametrize("im", [1, 2])
 def test_inverse_model_is_the_identifier_prediction(inverse_runs, im):
     """Control instants are sample instants: the identifier's a-priori prediction after the step,
-    F_hat, equals F_hat_v0 + dF_hat_dv·v for the v the controller set (interface.md)."""
+    F_hat, equals F_hat_v0 + dF_hat_dv·v for the v the controller set (docs/interface.md)."""
     r = inverse_runs[im]
     k = np.nonzero(r["control_instant"])[0]
     k = k[k + 1 < len(r["time"])]
@@ -174,6 +174,55 @@ def test_bank_identifies_better_and_tracks_better(inverse_runs):
     # the metric is the definition: RMS over the points after t = 0 of F − f_d
     e = bank["F"][1:] - bank["f_desired"][1:]
     assert tb["rms_F_minus_F_desired_N"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=1e-12)
+
+
+def test_nrmse_after_a_window_is_the_definition(inverse_runs):
+    r = inverse_runs[2]
+    assert b.identifier_nrmse(r, 0.0) == b.identifier_nrmse(r)
+    m = r["time"] > 1.0
+    e, tgt = r["F_error"][m], (r["F_hat"] + r["F_error"])[m]
+    assert b.identifier_nrmse(r, 1.0) == pytest.approx(np.sqrt(np.sum(e * e) / np.sum(tgt * tgt)), rel=1e-12)
+    assert b.identifier_nrmse(r, 1.0) != b.identifier_nrmse(r)
+
+
+def test_bank_regressors_reproduce_the_fmu_prediction(inverse_runs):
+    """The rebuilt regressor of the best-fixed-θ bound is the FMU's: at each sample t_k, U(t_k)·θ̂ (θ̂
+    before the sample) is the a-priori F_hat the FMU reports after the step."""
+    r = inverse_runs[2]
+    U = b.bank_regressors(r["x"], r["xdot"], r["volts"], DT)
+    th = np.column_stack([r[f"bank_theta_{i}"] for i in range(1, 21)])
+    k = np.arange(0, len(r["time"]) - 1, 4)
+    pred = np.sum(U[k] * th[k], axis=1)
+    assert np.max(np.abs(r["F_hat"][k + 1])) > 100.0
+    np.testing.assert_allclose(pred, r["F_hat"][k + 1], rtol=0, atol=1e-6)
+    # the best fixed θ is a least-squares fit: on its own data no worse than the final θ̂ held fixed,
+    # and windows can only help
+    full = b.best_fixed_fit_nrmse(U, r["F"], k)
+    e = r["F"][k] - U[k] @ th[-1]
+    assert full <= np.sqrt(np.sum(e * e) / np.sum(r["F"][k] ** 2))
+    assert 0.0 < b.best_fixed_fit_nrmse(U, r["F"], k, r["time"], 0.5) <= full
+
+
+@pytest.mark.parametrize("im", [1, 2])
+def test_warm_start_starts_from_the_identified_theta(fmu_path, quake, im):
+    """identify_damper (the damper alone, the building's load cell) then warm_start_values: the quake
+    run starts from that θ̂ and keeps identifying."""
+    x, xd, v = b.broadband_motion(2.0, DT, 0.05)
+    ident = b.identify_damper(x, xd, v, dt=DT, fmu=fmu_path, fmu_start_values={"identifier_model": im})
+    assert ident["start_values"]["identifier_source"] == 2
+    k = np.arange(0, len(x) - 1, 4)  # samples every 1 ms, reported after the step: the tared load cell
+    np.testing.assert_allclose(ident["F_hat"][k + 1] + ident["F_error"][k + 1], ident["F"][k], rtol=0, atol=1e-9)
+    sv = b.warm_start_values(ident)
+    names = ([f"theta{k}_start" for k in range(1, 5)] if im == 1 else [f"bank_theta_start_{i}" for i in range(1, 21)])
+    assert sorted(sv) == sorted(names + ["identifier_model"]) and sv["identifier_model"] == im
+    assert any(sv[n] != 0.0 for n in names)
+    r = b.run_building(quake, dt=DT, duration=0.2, fmu=fmu_path, progress=False,
+                       controller=b.ModelInverseController(b.lqr_gain(b.ShearFrame(), 1.0, 0.0, 1e-12)),
+                       fmu_start_values=sv)
+    th = [f"theta{k}" for k in range(1, 5)] if im == 1 else [f"bank_theta_{i}" for i in range(1, 21)]
+    np.testing.assert_allclose([r[n][0] for n in th], [sv[n] for n in names], rtol=1e-12)
+    assert any(r[n][-1] != r[n][0] for n in th)  # identification stays on
+    assert np.mean(r["model_used"][r["control_instant"]]) > 0.95
 
 
 def test_inverse_voltage_guard_and_sign():
@@ -222,7 +271,7 @@ def test_report_has_both_semi_active_cases(building_run):
         assert 0.0 < p[case]["identifier_nrmse"] < 1.0
         assert p[case]["model_used_fraction"] > 0.9
     assert p["semi-active-bank"]["identifier_nrmse"] < p["semi-active"]["identifier_nrmse"]
-    req = res["issue10"]
+    req = res["bank_requirements"]
     assert req["bank_nrmse"]["value"] == p["semi-active-bank"]["identifier_nrmse"]
     assert req["bank_tracks_better"]["met"] == (p["semi-active-bank"]["rms_F_minus_F_desired_N"]
                                                 < p["semi-active"]["rms_F_minus_F_desired_N"])
@@ -233,8 +282,43 @@ def test_report_has_both_semi_active_cases(building_run):
         q = p[case]
         row = next(line for line in md.splitlines() if line.startswith(f"| {case} | ") and ("Eq. 6)" in line or "§7)" in line))
         assert f"{100 * q['identifier_nrmse']:.1f} %" in row and f"{q['rms_F_minus_F_desired_N']:.1f}" in row
-    assert "RMS(F − f_d)" in md and "Issue 10's requirements" in md
+    assert "RMS(F − f_d)" in md and "The observer bank's requirements in this loop" in md
     assert [row["smoothing_s"] for row in res["smoothing_scan"]][::2] == [0.0, 0.02, 0.04]
+    for case in ("semi-active", "semi-active-bank"):
+        assert 0.0 < p[case]["identifier_nrmse_after_1s"] < 1.0
+    assert req["bank_nrmse"]["after_1s"] == p["semi-active-bank"]["identifier_nrmse_after_1s"]
+
+
+def test_warm_start_study(building_run):
+    """The warm-start / λ study: every variant has both cases, the θ̂(0) = 0 rows are the report's
+    cases, the bank's (b)/(c) comparison is per variant, and the best-fixed-θ bound is consistent."""
+    _, out, res = building_run
+    ws = res["warm_start_study"]
+    rows = ws["rows"]
+    variants = list(dict.fromkeys(row["variant"] for row in rows))
+    assert len(variants) == 5 and len(rows) == 10
+    for v in variants:
+        assert [row["case"] for row in rows if row["variant"] == v] == ["semi-active", "semi-active-bank"]
+    p = res["cases"]
+    for row in rows[:2]:
+        assert row["identifier_nrmse"] == p[row["case"]]["identifier_nrmse"]
+        assert row["rms_F_minus_F_desired_N"] == p[row["case"]]["rms_F_minus_F_desired_N"]
+    for v in variants:
+        sa, bank = (next(r for r in rows if r["variant"] == v and r["case"] == c) for c in ("semi-active", "semi-active-bank"))
+        assert bank["bank_tracks_better"] == (bank["rms_F_minus_F_desired_N"] < sa["rms_F_minus_F_desired_N"])
+        worse = [f"{k}[{i + 1}]" for k in ("displacement", "drift", "acceleration")
+                 for i, (x, y) in enumerate(zip(bank[k], sa[k])) if x > y]
+        assert bank["worse_peaks"] == worse
+    # warm starts do start elsewhere: the first variant after the cases differs from them
+    assert rows[2]["identifier_nrmse"] != rows[0]["identifier_nrmse"]
+    bd = {(r["voltage"], r["window_s"]): r["nrmse"] for r in ws["bank_bound"]}
+    for vname in ("command v", "plant's filtered voltage u"):
+        assert 0.0 < bd[(vname, 0.5)] <= bd[(vname, None)] < 1.0
+    info = ws["info"]
+    assert info["prior_file"] == "RSN753_LOMAP_CLS000-hor1.AT2"
+    assert info["broadband_rms_x_m"] < 1e-3  # sub-millimetre identification strokes
+    md = (out / "building.md").read_text()
+    assert "### Warm start" in md and "prior quake" in md and "best constant θ" in md
 
 
 def _significant_digits(x: float) -> int:

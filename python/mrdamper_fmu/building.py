@@ -289,7 +289,7 @@ def inverse_voltage(f_d: float, f_hat_v0: float, df_hat_dv: float, v_max: float 
 
 @dataclass
 class ModelInverseController:
-    """Semi-active control with the FMU's inverse model (model.md §7, both identifier models): the
+    """Semi-active control with the FMU's inverse model (docs/model.md §7, both identifier models): the
     desired force f_d = −G·[u; u̇] comes from an LQR on the structure (full state feedback), and the
     voltage is the one that makes the FMU's online-identified model produce it,
         v = clip((f_d − F_hat_v0)/dF_hat_dv, 0, v_max)           (``inverse_voltage``),
@@ -462,13 +462,121 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
     return out
 
 
-def identifier_nrmse(run: Mapping) -> float:
-    """The identifier's online NRMSE over the run: RMS(F_error)/RMS(F_hat + F_error) over the
-    communication points after t = 0 (each sample's a-priori error, held until the next sample;
-    F_hat + F_error is the force the identifier fitted, here the load cell's F − F_rest)."""
-    e = np.asarray(run["F_error"])[1:]
-    tgt = (np.asarray(run["F_hat"]) + np.asarray(run["F_error"]))[1:]
+def identifier_nrmse(run: Mapping, t_from: float = 0.0) -> float:
+    """The identifier's online NRMSE: RMS(F_error)/RMS(F_hat + F_error) over the communication
+    points after t = ``t_from`` (default 0: the whole run; each sample's a-priori error, held until
+    the next sample; F_hat + F_error is the force the identifier fitted, here the load cell's
+    F − F_rest)."""
+    m = np.asarray(run["time"]) > t_from
+    e = np.asarray(run["F_error"])[m]
+    tgt = (np.asarray(run["F_hat"]) + np.asarray(run["F_error"]))[m]
     return float(np.sqrt(np.sum(e * e) / np.sum(tgt * tgt)))
+
+
+def warm_start_values(run: Mapping) -> dict:
+    """Start values that start an identifier from the θ̂ a previous run ended with (physical
+    units): ``theta1..4_start`` for the paper's model, ``bank_theta_start_1..20`` for the bank,
+    with ``identifier_model`` of that run; identification stays on (online adaptation from there)."""
+    from .run import BANK_THETA_START, THETA_START
+
+    im = int(run.get("identifier_model", run.get("start_values", {}).get("identifier_model", 1)))
+    names, src = (BANK_THETA_START, [f"bank_theta_{i}" for i in range(1, 21)]) if im == 2 else (THETA_START, THETA)
+    sv = {n: float(np.asarray(run[k])[-1]) for n, k in zip(names, src)}
+    sv["identifier_model"] = im
+    return sv
+
+
+def identify_damper(x, xdot, v, *, dt: float = 2.5e-4, damper_preset: str | Mapping = "spencer1997",
+                    fmu_start_values: Mapping | None = None, fmu=None, keep_preload: bool = False,
+                    label: str = "identification") -> dict:
+    """The damper alone on a prescribed motion (an identification run before the structure is
+    excited), with the load cell of ``run_building``: at each communication point i the inputs x_i,
+    xdot_i, v_i are set, the identifier is fed F_measured = F(t_i) − F_rest (identifier_source = 2,
+    the force with the inputs of t_i, from rest), then fmi2DoStep(t_i, dt). Returns the FMU outputs
+    per point (``u`` renamed u_filter), time, x, xdot, volts, F (relative to rest), start_values,
+    identifier_model; ``warm_start_values`` of it starts a later run from its final θ̂."""
+    x, xdot, v = (np.asarray(a, dtype=float) for a in (x, xdot, v))
+    sv = _preset(damper_preset) if isinstance(damper_preset, str) else dict(damper_preset)
+    sv.update(fmu_start_values or {})
+    f_rest = 0.0 if keep_preload else sv.get("k1", 0.0) * (0.0 - sv.get("x0", 0.0))
+    sv["identifier_source"] = 2
+    n = len(x)
+    rows = np.zeros((n, len(OUTPUTS)))
+    d = DamperFMU(fmu, sv, name=label, start_time=0.0, inputs0=(0.0, 0.0, 0.0, 0.0))
+    try:
+        for i in range(n):
+            d.set_inputs(x[i], xdot[i], v[i])
+            f = d.output("F") - f_rest
+            d.set_inputs(x[i], xdot[i], v[i], f)
+            d.outputs_into(rows[i])
+            if i + 1 < n:
+                d.do_step(dt, i * dt)
+    finally:
+        d.close()
+    out = {name if name != "u" else "u_filter": rows[:, j] for j, name in enumerate(OUTPUTS)}
+    out.update(time=np.arange(n) * dt, x=x, xdot=xdot, volts=v, F=rows[:, 0] - f_rest, F_rest=f_rest,
+               start_values=dict(sv), identifier_model=int(sv.get("identifier_model", 1)))
+    return out
+
+
+def broadband_motion(duration: float, dt: float, amplitude_factor: float = 1.0):
+    """The broadband scenario's inputs (``run.broadband_inputs``: five sines of 4 mm, 0.7-6.1 Hz,
+    golden-ratio voltage levels held 0.5 s) on the grid i·dt, the motion scaled by
+    ``amplitude_factor`` (the voltage unchanged)."""
+    from .run import broadband_inputs
+
+    t = np.arange(int(round(duration / dt)) + 1) * dt
+    x, xd, v = broadband_inputs(t)
+    return amplitude_factor * x, amplitude_factor * xd, v
+
+
+def bank_regressors(x, xdot, v, dt: float, rates: Sequence[float] | None = None) -> np.ndarray:
+    """The observer bank's regressor U (docs/model.md §7, 20 terms in the interface order) at each
+    communication point, with the observers ẑ_j stepped exactly over each communication step with
+    the inputs held (as the FMU steps them; U·θ̂ reproduces the FMU's a-priori F_hat). ``v`` is the
+    voltage signal the v-terms use (the command, or e.g. the plant's filtered voltage)."""
+    from .run import BANK_RATES
+
+    rates = np.asarray(rates if rates is not None else BANK_RATES, dtype=float)
+    x, xdot, v = (np.asarray(a, dtype=float) for a in (x, xdot, v))
+    n = len(x)
+    Z = np.zeros((n, len(rates)))
+    z = np.zeros(len(rates))
+    for i in range(n - 1):
+        Z[i] = z
+        a = abs(xdot[i])
+        if a > 0:
+            s = math.copysign(1.0, xdot[i])
+            z = s / rates + (z - s / rates) * np.exp(-rates * a * dt)
+    Z[n - 1] = z
+    ax = np.abs(xdot)
+    cols = []
+    for j in range(len(rates)):
+        zj = Z[:, j]
+        cols += [zj, zj * v, -ax * zj, -ax * zj * v]
+    cols += [xdot, xdot * v, x, np.ones(n)]
+    return np.column_stack(cols)
+
+
+def best_fixed_fit_nrmse(U: np.ndarray, F: np.ndarray, rows: np.ndarray, time: np.ndarray | None = None,
+                         window: float | None = None) -> float:
+    """The NRMSE of the best constant θ (least squares over ``rows`` of U·θ ≈ F, a posteriori and on
+    the evaluation data itself): a lower bound of what any θ̂ of that model class achieves there.
+    With ``window`` (s), a separate best θ per window of that length (the bound for an estimate that
+    may change from window to window); NRMSE = sqrt(Σe²/ΣF²) over all rows."""
+    rows = np.asarray(rows)
+    groups = [rows] if window is None else [
+        g for g in np.split(rows, np.nonzero(np.diff(np.floor(np.asarray(time)[rows] / window)))[0] + 1) if len(g)]
+    num = den = 0.0
+    for g in groups:
+        A, y = U[g], np.asarray(F)[g]
+        s = np.max(np.abs(A), axis=0)
+        s[s == 0] = 1.0
+        th = np.linalg.lstsq(A / s, y, rcond=None)[0]
+        e = y - (A / s) @ th
+        num += float(e @ e)
+        den += float(y @ y)
+    return math.sqrt(num / den)
 
 
 def tracking_error(run: Mapping) -> dict:
@@ -489,7 +597,7 @@ def identified_sliding(run: Mapping, v) -> dict:
     """The steady-sliding values (yield force F_y, post-yield damping c) of the model the FMU's
     identifier holds at each point of the run, evaluated at the fixed voltage ``v`` (the FMU's
     outputs yield_force, post_yield_damping are the same at the latest sample's voltage): for the
-    bank (identifier_model 2) model.md §7 from bank_theta_1..20, for the paper's model the Eq. 6
+    bank (identifier_model 2) docs/model.md §7 from bank_theta_1..20, for the paper's model the Eq. 6
     limits from theta1..4 (``run.bank_recovered``, ``run.paper_recovered``)."""
     from .run import BANK_RATES, KAPPA_MIN, SIGMA1_MIN, SIGMA2, bank_recovered, paper_recovered
 

@@ -99,7 +99,7 @@ def fig_building_identified(runs: Mapping[str, Mapping], v_max: float, plant: Ma
     for col, case in enumerate(names):
         r = runs[case]
         t = r["time"]
-        ident = "observer bank (model.md §7)" if r.get("identifier_model", 1) == 2 else "paper's LuGre identifier (Eq. 6)"
+        ident = "observer bank (docs/model.md §7)" if r.get("identifier_model", 1) == 2 else "paper's LuGre identifier (Eq. 6)"
         s0, s1 = identified_sliding(r, 0.0), identified_sliding(r, v_max)
         for row, (key, label) in enumerate(quantities):
             a = axes[row, col]
