@@ -402,21 +402,28 @@ impl BankIdentifier {
         std::array::from_fn(|i| self.theta_scaled[i] * reference::F / s[i])
     }
 
-    /// The recovered quantities of docs/model.md §7 at the voltage v.
-    pub fn recovered(&self, settings: &BankSettings, v: f64) -> BankRecovered {
-        let theta = self.theta(settings);
-        let mut yield_force = 0.0;
-        let mut hysteretic_damping = 0.0;
-        for (j, &rate) in settings.rates.iter().enumerate() {
-            let t = &theta[4 * j..4 * j + 4];
-            yield_force += (t[0] + t[1] * v) / rate;
-            hysteretic_damping += (t[2] + t[3] * v) / rate;
+    /// The recovered quantities of docs/model.md §7 at the voltage v, straight from θs: an
+    /// observer term's θ_i/κ_j is θs_i·F_ref/r_i, r_i the references of its other factors
+    /// (s_i = r_i/κ_j), so no rate enters (this is read on the per-step path).
+    pub fn recovered(&self, _settings: &BankSettings, v: f64) -> BankRecovered {
+        use reference::{F, V, X, XDOT};
+        let t = &self.theta_scaled;
+        let (mut z, mut zv, mut az, mut azv) = (0.0, 0.0, 0.0, 0.0);
+        for j in 0..OBSERVERS {
+            z += t[4 * j];
+            zv += t[4 * j + 1];
+            az += t[4 * j + 2];
+            azv += t[4 * j + 3];
         }
+        let yield_force = F * z + F / V * zv * v;
+        let hysteretic_damping = F / XDOT * az + F / (XDOT * V) * azv * v;
         BankRecovered {
             yield_force,
-            post_yield_damping: theta[TERM_XDOT] + theta[TERM_XDOT_V] * v - hysteretic_damping,
-            stiffness: theta[TERM_X],
-            force_offset: theta[TERM_ONE],
+            post_yield_damping: F / XDOT * t[TERM_XDOT] + F / (XDOT * V) * t[TERM_XDOT_V] * v
+                - hysteretic_damping,
+            // as [`BankIdentifier::theta`] computes them: k and f0 are θ_x and θ_1 exactly
+            stiffness: t[TERM_X] * F / X,
+            force_offset: t[TERM_ONE] * F,
         }
     }
 
