@@ -1,24 +1,37 @@
 //! The tables of docs/benchmarks.md about the cost of a step (`scripts/bench` prints them with
 //! `cargo bench --bench step_report -- --markdown`, right after `cargo bench --bench step`).
 //!
-//! - Cost per communication step, (a) Rust direct and (b) C ABI: the ns per step are
-//!   criterion's, read from `target/criterion/<preset>/<function>/<step>/new/estimates.json`
-//!   (written by `benches/step.rs`): the **median** of the samples' ns per iteration (= per
-//!   step), which the other process on a shared machine moves least, with its 95 % confidence
-//!   interval, and the fastest sample (`sample.json`). This binary adds what criterion does not measure: the right-hand-side
-//!   evaluations per step and the force error against DOPRI5 at rtol 1e-12, and it checks that
-//!   both cases give the same outputs bit for bit.
-//! - Cost against simulated time (10/100/1000 s) and instances stepped concurrently in threads
-//!   (1/2/4): whole runs through the C ABI timed here, best of several.
+//! - Cost per communication step, (a) Rust direct and (b) C ABI, for every case of
+//!   `common::CASES` (each preset with the paper's identifier and with the observer bank): the
+//!   ns per step are criterion's, read from
+//!   `target/criterion/<case>/<function>/<step>/new/estimates.json` (written by
+//!   `benches/step.rs`): the **median** of the samples' ns per iteration (= per step), which
+//!   the other process on a shared machine moves least, with its 95 % confidence interval, and
+//!   the fastest sample (`sample.json`). This binary adds what criterion does not measure: the
+//!   right-hand-side evaluations per step and the force error against DOPRI5 at rtol 1e-12, and
+//!   it checks that both cases give the same outputs bit for bit.
+//! - The observer bank against the paper's identifier (the bar: a bank step through the C ABI
+//!   ≤ 3× a paper step): the ratio of criterion's medians (and fastest samples) of the same
+//!   run; the same ratio timed here, paper and bank in turn segment by segment (less exposed
+//!   to a load that changes between criterion's cases); and with `--instructions FILE`
+//!   the ratio of the instructions per step that scripts/bench counted with callgrind
+//!   (`--count` below) into FILE.
+//! - Cost against simulated time (10/100/1000 s) for both identifier models, and instances
+//!   stepped concurrently in threads (1/2/4): whole runs through the C ABI timed here, best of
+//!   several.
 //!
 //! `-- --smoke` runs a few steps of each case and reads no criterion result (CI); without
-//! `--markdown` a missing criterion result is shown as "–" instead of being an error.
+//! `--markdown` a missing criterion result is shown as "–" instead of being an error;
+//! `-- --cases` lists the cases' names (for `--count`).
 
 #[allow(dead_code)] // the criterion bench (step.rs) uses the rest of it
 mod common;
 
-use common::{time_whole_run, Api, FmiRun, RustRun, Scenario, Stepper, C_ABI, RUST_DIRECT};
-use mrdamper::model::{Config, Method, Preset, Simulation};
+use common::{
+    time_whole_run, Api, Case, FmiRun, RustRun, Scenario, Stepper, CASES, C_ABI, RUST_DIRECT,
+};
+use mrdamper::model::{Config, IdentifierModel, Method, Preset, Simulation};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Where criterion writes its results: as criterion decides it, less its `cargo metadata` call.
@@ -42,9 +55,9 @@ struct Estimate {
     fastest: f64,
 }
 
-fn read_estimate(preset: Preset, function: &str, step: &str) -> Result<Estimate, String> {
+fn read_estimate(case: Case, function: &str, step: &str) -> Result<Estimate, String> {
     let path = criterion_home()
-        .join(preset.name())
+        .join(case.name())
         .join(function)
         .join(step)
         .join("new/estimates.json");
@@ -128,6 +141,46 @@ fn best(repeats: usize, mut f: impl FnMut() -> f64) -> f64 {
     (0..repeats).map(|_| f()).fold(f64::INFINITY, f64::min)
 }
 
+/// Rounds of the bank/paper table's alternating measurement, and the segments of a run.
+const ALTERNATING_ROUNDS: usize = 5;
+const SEGMENTS: usize = 100;
+
+/// `b`'s ns per step over `a`'s through the C ABI, the two timed in turn: each of `rounds` runs
+/// of `scenario` with either case is cut into [`SEGMENTS`] equal segments of steps, and `a` and
+/// `b` take the same segment one right after the other (so both see the load of a shared
+/// machine of that moment); per segment the fastest of the rounds counts, the sum over the
+/// segments is the run's undisturbed time.
+fn alternating_ratio(api: &Api, a: Case, b: Case, scenario: &Scenario, rounds: usize) -> f64 {
+    let (mut run_a, mut run_b) = (FmiRun::new(api, a, scenario), FmiRun::new(api, b, scenario));
+    let segment = scenario.steps().div_ceil(SEGMENTS);
+    let (mut best_a, mut best_b) = (vec![f64::INFINITY; SEGMENTS], vec![f64::INFINITY; SEGMENTS]);
+    let timed = |run: &mut FmiRun, best: &mut f64| {
+        let start = std::time::Instant::now();
+        run.steps(segment);
+        *best = best.min(start.elapsed().as_secs_f64());
+    };
+    for round in 0..rounds {
+        run_a.restart();
+        run_b.restart();
+        for k in 0..SEGMENTS {
+            // in turn, which of the two goes first
+            if round % 2 == 0 {
+                timed(&mut run_a, &mut best_a[k]);
+                timed(&mut run_b, &mut best_b[k]);
+            } else {
+                timed(&mut run_b, &mut best_b[k]);
+                timed(&mut run_a, &mut best_a[k]);
+            }
+        }
+        assert_eq!(
+            run_a.steps(usize::MAX),
+            0,
+            "the segments cover the scenario"
+        );
+    }
+    best_b.iter().sum::<f64>() / best_a.iter().sum::<f64>()
+}
+
 /// The steps whose instructions `-- --count` has callgrind count (`--toggle-collect`): never
 /// inlined, so that its name is in the profile.
 #[inline(never)]
@@ -135,30 +188,25 @@ fn measured_steps(run: &mut impl Stepper) -> usize {
     run.steps(usize::MAX)
 }
 
-/// `-- --count FUNCTION PRESET STEP`: one run of 2 000 steps of experiment 1 as FUNCTION
-/// (`rust_direct` or `c_abi`) does them, inside [`measured_steps`]; scripts/bench runs it under
-/// callgrind, which counts the instructions (repeatable, unlike wall time on a shared machine).
+/// `-- --count FUNCTION CASE STEP`: one run of 2 000 steps of experiment 1 as FUNCTION
+/// (`rust_direct` or `c_abi`) does them for CASE (`spencer1997`, `spencer1997-bank`, …), inside
+/// [`measured_steps`]; scripts/bench runs it under callgrind, which counts the instructions
+/// (repeatable, unlike wall time on a shared machine).
 fn count(args: &[String]) {
-    let [function, preset, step, ..] = args else {
-        panic!("usage: --count rust_direct|c_abi PRESET 0.1ms|1ms|10ms");
+    let [function, case, step, ..] = args else {
+        panic!("usage: --count rust_direct|c_abi CASE 0.1ms|1ms|10ms");
     };
-    let preset = Preset::from_name(preset).expect("a preset name");
+    let case = Case::from_name(case).expect("a case name (common::CASES)");
     let (h, _) = common::STEPS
         .into_iter()
         .find(|(_, name)| name == step)
         .expect("a step of common::STEPS");
     let scenario = Scenario::exp1(2000.0 * h, h);
     let steps = match function.as_str() {
-        RUST_DIRECT => {
-            let config = Config {
-                plant: preset.parameters(),
-                ..Config::default()
-            };
-            measured_steps(&mut RustRun::new(config, &scenario))
-        }
+        RUST_DIRECT => measured_steps(&mut RustRun::new(case.config(), &scenario)),
         C_ABI => {
             let api = Api::load(&common::library_path());
-            let mut run = FmiRun::new(&api, preset, &scenario);
+            let mut run = FmiRun::new(&api, case, &scenario);
             measured_steps(&mut run)
         }
         other => panic!("unknown function {other}"),
@@ -166,13 +214,40 @@ fn count(args: &[String]) {
     println!("{steps}");
 }
 
+/// Instructions per step as scripts/bench writes them: one line `CASE FUNCTION STEP
+/// INSTRUCTIONS` per count (whitespace-separated; instructions per step).
+fn read_instructions(path: &str) -> HashMap<(String, String, String), f64> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|line| {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            let [case, function, step, n] = f[..] else {
+                panic!("{path}: bad line {line:?}");
+            };
+            let n: f64 = n
+                .parse()
+                .unwrap_or_else(|_| panic!("{path}: bad line {line:?}"));
+            ((case.into(), function.into(), step.into()), n)
+        })
+        .collect()
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let Some(i) = args.iter().position(|a| a == "--count") {
         return count(&args[i + 1..]);
     }
+    if args.iter().any(|a| a == "--cases") {
+        // the names `--count` takes, for scripts/bench
+        return CASES.iter().for_each(|case| println!("{case}"));
+    }
     let smoke = args.iter().any(|a| a == "--smoke");
     let markdown = args.iter().any(|a| a == "--markdown");
+    let instructions = args
+        .iter()
+        .position(|a| a == "--instructions")
+        .map(|i| read_instructions(args.get(i + 1).expect("--instructions FILE")));
     let duration = if smoke { 0.05 } else { common::DURATION };
     let api = Api::load(&common::library_path());
 
@@ -182,44 +257,54 @@ fn main() {
          {} s of warm-up, with its 95 % confidence interval in parentheses and, after the bar,\n\
          the fastest sample (the least disturbed by other processes on a shared machine).\n\
          C ABI / Rust: the ratio of the medians, and of the fastest samples. RHS/step\n\
-         (right-hand-side evaluations) and the force error are of a whole run.\n",
+         (right-hand-side evaluations) and the force error are of a whole run. A case is a\n\
+         preset with the paper's identifier (`identifier_model` = 1), or with the observer bank\n\
+         (`-bank`, `identifier_model` = 2); a step reads F and θ̂1..4, or the bank's recovered\n\
+         yield force, post-yield damping, stiffness and force offset.\n",
         common::SAMPLES,
         common::MEASUREMENT_SECONDS,
         common::WARM_UP_SECONDS
     );
-    println!("| preset | step | Rust direct ns/step | C ABI ns/step | C ABI / Rust: medians, fastest | RHS/step | force error vs DOPRI5 1e-12 |");
+    println!("| case | step | Rust direct ns/step | C ABI ns/step | C ABI / Rust: medians, fastest | RHS/step | force error vs DOPRI5 1e-12 |");
     println!("|---|---|---|---|---|---|---|");
     let mut missing = Vec::new();
-    for preset in Preset::ALL {
+    // criterion's C-ABI estimates, for the bank/paper table below
+    let mut c_abi: HashMap<(String, &str), Estimate> = HashMap::new();
+    // the reference forces of a preset and step (the plant does not depend on the identifier)
+    let mut references: HashMap<(&str, &str), Vec<f64>> = HashMap::new();
+    for case in CASES {
         for (h, name) in common::STEPS {
             let scenario = Scenario::exp1(duration, h);
-            let config = Config {
-                plant: preset.parameters(),
-                ..Config::default()
-            };
+            let config = case.config();
             let mut rust = RustRun::new(config, &scenario);
-            let mut fmi = FmiRun::new(&api, preset, &scenario);
+            let mut fmi = FmiRun::new(&api, case, &scenario);
             assert_eq!(rust.steps(usize::MAX), scenario.steps());
             assert_eq!(fmi.steps(usize::MAX), scenario.steps());
             assert_eq!(
                 rust.checksum().to_bits(),
                 fmi.checksum().to_bits(),
-                "{preset} {name}: the C ABI must give the core's numbers"
+                "{case} {name}: the C ABI must give the core's numbers"
             );
             let rhs_per_step =
                 rust.sim.integrator_stats().rhs_evaluations as f64 / scenario.steps() as f64;
-            let reference = Config {
-                tolerance: 1e-12,
-                method: Method::DormandPrince,
-                ..config
-            };
-            let error = relative_l2(&forces(config, &scenario), &forces(reference, &scenario));
+            let reference = references
+                .entry((case.preset.name(), name))
+                .or_insert_with(|| {
+                    let reference = Config {
+                        tolerance: 1e-12,
+                        method: Method::DormandPrince,
+                        identifier_model: IdentifierModel::Paper,
+                        ..config
+                    };
+                    forces(reference, &scenario)
+                });
+            let error = relative_l2(&forces(config, &scenario), reference);
 
             let mut estimate = |function: &str| {
                 if smoke {
                     return None;
                 }
-                read_estimate(preset, function, name)
+                read_estimate(case, function, name)
                     .map_err(|message| missing.push(message))
                     .ok()
             };
@@ -239,11 +324,14 @@ fn main() {
                 _ => "–".to_string(),
             };
             println!(
-                "| {preset} | {} ms | {} | {} | {ratio} | {rhs_per_step:.2} | {error:.1e} |",
+                "| {case} | {} ms | {} | {} | {ratio} | {rhs_per_step:.2} | {error:.1e} |",
                 h * 1e3,
                 show(&a),
                 show(&b)
             );
+            if let Some(b) = b {
+                c_abi.insert((case.name(), name), b);
+            }
         }
     }
     if !missing.is_empty() {
@@ -255,9 +343,69 @@ fn main() {
         }
     }
 
+    println!("\n## The observer bank against the paper's identifier (C ABI)\n");
+    let rounds = if smoke { 1 } else { ALTERNATING_ROUNDS };
+    println!(
+        "The bar: a communication step with `identifier_model` = 2 (the bank: four observers,\n\
+         20-term RLS) through the C ABI at most 3× one with the paper's identifier, in the same\n\
+         run. ns/step: criterion's medians of the table above; bank / paper: the ratio of those\n\
+         medians, and of the fastest samples after the comma; alternating: {rounds} runs ({duration} s)\n\
+         of each, cut into {SEGMENTS} segments that paper and bank take in turn, so that both see\n\
+         the same load of a shared machine (criterion's cases run one after the other), the\n\
+         fastest of the rounds per segment, summed. instructions/step: callgrind, 2 000 steps of\n\
+         experiment 1 (`step_report --count`, the table \"The same as instructions per step\"\n\
+         below), repeatable.\n"
+    );
+    println!("| preset | step | paper ns/step | bank ns/step | bank / paper: medians, fastest | bank / paper: alternating | paper instructions/step | bank instructions/step | bank / paper instructions |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for preset in Preset::ALL {
+        let paper = Case::new(preset, IdentifierModel::Paper);
+        let bank = paper.with_model(IdentifierModel::Bank);
+        if !CASES.contains(&bank) {
+            continue;
+        }
+        for (h, name) in common::STEPS {
+            let (p, b) = (
+                c_abi.get(&(paper.name(), name)),
+                c_abi.get(&(bank.name(), name)),
+            );
+            let ns =
+                |e: Option<&Estimate>| e.map_or("–".to_string(), |e| format!("{:.0}", e.median));
+            let ratio = match (p, b) {
+                (Some(p), Some(b)) => {
+                    format!("{:.2}, {:.2}", b.median / p.median, b.fastest / p.fastest)
+                }
+                _ => "–".to_string(),
+            };
+            let counted = |case: Case| {
+                instructions.as_ref().and_then(|counts| {
+                    counts
+                        .get(&(case.name(), C_ABI.to_string(), name.to_string()))
+                        .copied()
+                })
+            };
+            let scenario = Scenario::exp1(duration, h);
+            let alternating = alternating_ratio(&api, paper, bank, &scenario, rounds);
+            let (pi, bi) = (counted(paper), counted(bank));
+            let show = |n: Option<f64>| n.map_or("–".to_string(), |n| format!("{n:.0}"));
+            let instruction_ratio = match (pi, bi) {
+                (Some(p), Some(b)) => format!("{:.2}", b / p),
+                _ => "–".to_string(),
+            };
+            println!(
+                "| {preset} | {} ms | {} | {} | {ratio} | {alternating:.2} | {} | {} | {instruction_ratio} |",
+                h * 1e3,
+                ns(p),
+                ns(b),
+                show(pi),
+                show(bi)
+            );
+        }
+    }
+
     println!("\n## Cost against simulated time (spencer1997, 1 ms, C ABI)\n");
-    println!("| simulated time | ns/step | total ms |");
-    println!("|---|---|---|");
+    println!("| simulated time | paper ns/step | paper total ms | bank ns/step | bank total ms |");
+    println!("|---|---|---|---|---|");
     let lengths: &[f64] = if smoke {
         &[0.01, 0.1]
     } else {
@@ -265,27 +413,30 @@ fn main() {
     };
     for &length in lengths {
         let scenario = Scenario::exp1(length, 1e-3);
-        let mut run = FmiRun::new(&api, Preset::Spencer1997, &scenario);
-        let ns = best(if smoke { 1 } else { 3 }, || {
-            time_whole_run(&mut run, &scenario)
-        });
-        println!(
-            "| {length} s | {ns:.0} | {:.1} |",
-            ns * scenario.steps() as f64 * 1e-6
-        );
+        let mut row = format!("| {length} s |");
+        for model in IdentifierModel::ALL {
+            let case = Case::new(Preset::Spencer1997, model);
+            let mut run = FmiRun::new(&api, case, &scenario);
+            let ns = best(if smoke { 1 } else { 3 }, || {
+                time_whole_run(&mut run, &scenario)
+            });
+            row += &format!(" {ns:.0} | {:.1} |", ns * scenario.steps() as f64 * 1e-6);
+        }
+        println!("{row}");
     }
 
     println!("\n## Instances stepped concurrently (spencer1997, 1 ms, C ABI, one thread each)\n");
     println!("| instances | ns/step per instance | steps/s in total |");
     println!("|---|---|---|");
     let scenario = Scenario::exp1(if smoke { 0.05 } else { 20.0 }, 1e-3);
+    let case = Case::new(Preset::Spencer1997, IdentifierModel::Paper);
     for instances in [1usize, 2, 4] {
         let start = std::time::Instant::now();
         let per_instance: Vec<f64> = std::thread::scope(|s| {
             let handles: Vec<_> = (0..instances)
                 .map(|_| {
                     s.spawn(|| {
-                        let mut run = FmiRun::new(&api, Preset::Spencer1997, &scenario);
+                        let mut run = FmiRun::new(&api, case, &scenario);
                         time_whole_run(&mut run, &scenario)
                     })
                 })

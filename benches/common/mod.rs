@@ -1,15 +1,18 @@
-//! What both benchmarks share: experiment 1 on a time grid, and the two ways of stepping it that
-//! issue 5 compares. (a) [`RustRun`] calls the core's `Simulation::step` directly; (b)
-//! [`FmiRun`] does the same through the exported FMI 2.0 C ABI of the cdylib (dlopen,
-//! fmi2SetReal + fmi2DoStep + fmi2GetReal). One step of either = set x, ẋ, v; step; read F and
-//! θ̂1..4, and add them to a checksum (which keeps the optimiser honest and lets
-//! `benches/step_report.rs` check that both give the same numbers, bit for bit).
+//! What both benchmarks share: experiment 1 on a time grid, the cases (a preset with one of the
+//! two identifier models, [`Case`]), and the two ways of stepping it that are compared. (a)
+//! [`RustRun`] calls the core's `Simulation::step` directly; (b) [`FmiRun`] does the same
+//! through the exported FMI 2.0 C ABI of the cdylib (dlopen, fmi2SetReal + fmi2DoStep +
+//! fmi2GetReal). One step of either = set x, ẋ, v; step; read F and the identifier's four
+//! estimates ([`Case::outputs`]: θ̂1..4 of the paper's identifier, or the observer bank's
+//! recovered yield force, post-yield damping, stiffness and force offset), and add them to a
+//! checksum (which keeps the optimiser honest and lets `benches/step_report.rs` check that both
+//! give the same numbers, bit for bit).
 //!
 //! `steps` is the part that is timed; `restart`, which starts the scenario again once it has
 //! reached its end, is not.
 
 use mrdamper::model::scenario::{paper_exp1, time_grid};
-use mrdamper::model::{Config, Inputs, Preset, Simulation};
+use mrdamper::model::{Config, IdentifierModel, Inputs, Preset, Simulation};
 use std::ffi::{c_void, CString};
 
 use fmi_sys::fmi2::*;
@@ -17,12 +20,87 @@ use fmi_sys::fmi2::*;
 /// Simulated time of experiment 1, s: the whole scenario of the paper.
 pub const DURATION: f64 = 36.0;
 
-/// The communication steps of issue 5, s, with the names criterion files them under
-/// (`target/criterion/<preset>/<function>/<name>/`).
+/// The communication steps, s, with the names criterion files them under
+/// (`target/criterion/<case>/<function>/<name>/`).
 pub const STEPS: [(f64, &str); 3] = [(1e-4, "0.1ms"), (1e-3, "1ms"), (1e-2, "10ms")];
 
+/// One preset with one identifier model: a criterion group of benches/step.rs, a row of the
+/// tables of docs/benchmarks.md.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Case {
+    pub preset: Preset,
+    pub model: IdentifierModel,
+}
+
+/// Every case: each preset with the paper's identifier and then with the observer bank, which
+/// the bank/paper tables compare (so criterion measures the two of a preset one right after the
+/// other).
+pub const CASES: [Case; 4] = [
+    Case::new(Preset::Alvarez2002, IdentifierModel::Paper),
+    Case::new(Preset::Alvarez2002, IdentifierModel::Bank),
+    Case::new(Preset::Spencer1997, IdentifierModel::Paper),
+    Case::new(Preset::Spencer1997, IdentifierModel::Bank),
+];
+
+impl Case {
+    pub const fn new(preset: Preset, model: IdentifierModel) -> Case {
+        Case { preset, model }
+    }
+
+    /// The name of its criterion group and of its rows: the preset's name, with `-bank` for
+    /// the observer bank (`spencer1997`, `spencer1997-bank`).
+    pub fn name(self) -> String {
+        match self.model {
+            IdentifierModel::Paper => self.preset.name().to_string(),
+            IdentifierModel::Bank => format!("{}-{}", self.preset.name(), self.model.name()),
+        }
+    }
+
+    /// The case of a name of [`Case::name`].
+    pub fn from_name(name: &str) -> Option<Case> {
+        CASES.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The same preset with `model`.
+    pub fn with_model(self, model: IdentifierModel) -> Case {
+        Case { model, ..self }
+    }
+
+    /// The core's configuration: the preset's plant, the model, everything else the defaults.
+    pub fn config(self) -> Config {
+        Config {
+            plant: self.preset.parameters(),
+            identifier_model: self.model,
+            ..Config::default()
+        }
+    }
+
+    /// The outputs a step reads after F: the model's four estimates. The paper's identifier:
+    /// θ̂1..4 (Eq. 7). The bank: its recovered quantities (docs/model.md §7; its θ̂1..20 "have no
+    /// physical meaning", and its θ̂1..4 outputs stay at their start values), computed on
+    /// demand by fmi2GetReal, as the Rust case computes them.
+    pub fn outputs(self) -> [&'static str; 5] {
+        match self.model {
+            IdentifierModel::Paper => ["F", "theta1", "theta2", "theta3", "theta4"],
+            IdentifierModel::Bank => [
+                "F",
+                "yield_force",
+                "post_yield_damping",
+                "stiffness_hat",
+                "force_offset",
+            ],
+        }
+    }
+}
+
+impl std::fmt::Display for Case {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
 /// Criterion's settings in benches/step.rs (modest, so that scripts/bench stays within a few
-/// minutes: 12 cases of about 4 s each), which benches/step_report.rs quotes.
+/// minutes: 24 cases of about 4 s each), which benches/step_report.rs quotes.
 pub const WARM_UP_SECONDS: u64 = 1;
 pub const MEASUREMENT_SECONDS: u64 = 3;
 pub const SAMPLES: usize = 25;
@@ -58,7 +136,8 @@ pub trait Stepper {
     fn steps(&mut self, n: usize) -> usize;
     /// Back to the start of the scenario (a new simulation or FMU instance).
     fn restart(&mut self);
-    /// The sum of F and θ̂1..4 over every step taken since the last restart.
+    /// The sum of F and the four estimates ([`Case::outputs`]) over every step taken since the
+    /// last restart.
     fn checksum(&self) -> f64;
 }
 
@@ -99,11 +178,21 @@ impl Stepper for RustRun<'_> {
         let start = self.k;
         let end = start.saturating_add(n).min(times.len() - 1);
         let mut checksum = self.checksum;
+        let bank = self.config.identifier_model == IdentifierModel::Bank;
         for k in start..end {
             self.sim.set_inputs(inputs[k]).unwrap();
             self.sim.step(times[k + 1] - times[k]).unwrap();
-            let o = self.sim.outputs();
-            checksum += o.f + o.theta[0] + o.theta[1] + o.theta[2] + o.theta[3];
+            // What fmi2GetReal computes for these outputs, and nothing else (`outputs()` would
+            // compute all of them), summed in the C-ABI case's order.
+            let sim = &self.sim;
+            let f = sim.force();
+            checksum += if bank {
+                let r = sim.recovered_sliding();
+                f + r.yield_force + r.post_yield_damping + r.stiffness + r.force_offset
+            } else {
+                let theta = &sim.identifier().theta;
+                f + theta[0] + theta[1] + theta[2] + theta[3]
+            };
         }
         self.checksum = std::hint::black_box(checksum);
         self.k = end;
@@ -128,6 +217,7 @@ pub struct Api {
     enter_initialization: fmi2EnterInitializationModeTYPE,
     exit_initialization: fmi2ExitInitializationModeTYPE,
     set_real: fmi2SetRealTYPE,
+    set_integer: fmi2SetIntegerTYPE,
     get_real: fmi2GetRealTYPE,
     do_step: fmi2DoStepTYPE,
 }
@@ -179,6 +269,7 @@ impl Api {
             ),
             exit_initialization: sym!("fmi2ExitInitializationMode", fmi2ExitInitializationModeTYPE),
             set_real: sym!("fmi2SetReal", fmi2SetRealTYPE),
+            set_integer: sym!("fmi2SetInteger", fmi2SetIntegerTYPE),
             get_real: sym!("fmi2GetReal", fmi2GetRealTYPE),
             do_step: sym!("fmi2DoStep", fmi2DoStepTYPE),
         }
@@ -191,11 +282,13 @@ fn vr(name: &str) -> u32 {
         .vr
 }
 
-/// (b) The same through the C ABI: an FMU instance of a preset, initialised at the scenario's
-/// start. One step = fmi2SetReal(x, ẋ, v) + fmi2DoStep + fmi2GetReal(F, θ̂1..4).
+/// (b) The same through the C ABI: an FMU instance of a case (its preset's parameters with
+/// fmi2SetReal, `identifier_model` with fmi2SetInteger, before initialisation), initialised at
+/// the scenario's start. One step = fmi2SetReal(x, ẋ, v) + fmi2DoStep + fmi2GetReal(F and the
+/// four estimates of [`Case::outputs`]).
 pub struct FmiRun<'a> {
     api: &'a Api,
-    preset: Preset,
+    case: Case,
     scenario: &'a Scenario,
     component: fmi2Component,
     input_vrs: [u32; 3],
@@ -205,20 +298,14 @@ pub struct FmiRun<'a> {
 }
 
 impl<'a> FmiRun<'a> {
-    pub fn new(api: &'a Api, preset: Preset, scenario: &'a Scenario) -> FmiRun<'a> {
+    pub fn new(api: &'a Api, case: Case, scenario: &'a Scenario) -> FmiRun<'a> {
         let mut run = FmiRun {
             api,
-            preset,
+            case,
             scenario,
             component: std::ptr::null_mut(),
             input_vrs: [vr("x"), vr("xdot"), vr("v")],
-            output_vrs: [
-                vr("F"),
-                vr("theta1"),
-                vr("theta2"),
-                vr("theta3"),
-                vr("theta4"),
-            ],
+            output_vrs: case.outputs().map(vr),
             k: 0,
             checksum: 0.0,
         };
@@ -237,7 +324,7 @@ impl<'a> FmiRun<'a> {
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         };
-        let parameters = self.preset.parameters();
+        let parameters = self.case.preset.parameters();
         let parameter_vrs: Vec<u32> = mrdamper::PlantParameters::NAMES
             .iter()
             .map(|n| vr(n))
@@ -275,6 +362,15 @@ impl<'a> FmiRun<'a> {
                     parameter_values.as_ptr(),
                 ),
                 "parameters",
+            );
+            ok(
+                (api.set_integer.unwrap())(
+                    c,
+                    [vr("identifier_model")].as_ptr(),
+                    1,
+                    [self.case.model.code()].as_ptr(),
+                ),
+                "identifier_model",
             );
             ok((api.enter_initialization.unwrap())(c), "enter init");
             ok(
