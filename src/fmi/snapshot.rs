@@ -172,6 +172,49 @@ mod tests {
         }
     }
 
+    /// A state of a run with the observer bank carries the bank (its θ̂, P and observers) and
+    /// restores it exactly; the same run continued from the restored state gives the same
+    /// numbers.
+    #[test]
+    fn a_bank_run_round_trips_with_its_bank() {
+        let vr = |n: &str| crate::fmi::description::by_name(n).unwrap().vr;
+        let mut inst = Instance::new(Logger::silent());
+        inst.set_integer(&[vr("identifier_model")], &[2]).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        inst.set_real(&[0, 1, 2], &[0.004, 0.05, 0.7]).unwrap();
+        inst.exit_initialization_mode().unwrap();
+        for k in 0..200 {
+            let t = k as f64 * 1e-3;
+            let (x, xdot) = (0.01 * (27.0 * t).sin(), 0.27 * (27.0 * t).cos());
+            inst.set_real(&[0, 1], &[x, xdot]).unwrap();
+            inst.do_step(t, 1e-3).unwrap();
+        }
+        let blob = serialize(&inst.data).unwrap();
+        assert_eq!(
+            u32::from_le_bytes(blob[8..12].try_into().unwrap()),
+            FORMAT_VERSION
+        );
+        let data = deserialize(&blob).unwrap();
+        let bank = data
+            .sim
+            .as_ref()
+            .unwrap()
+            .bank()
+            .expect("the bank is in the state");
+        assert_eq!(bank.samples, 200);
+        assert!(bank.theta_scaled.iter().any(|&t| t != 0.0));
+        assert_eq!(data, inst.data);
+        // a bank state whose configuration says paper (or the reverse) is refused
+        let mut forged = inst.data.clone();
+        forged
+            .sim
+            .as_mut()
+            .unwrap()
+            .config_mut_for_tests()
+            .identifier_model = crate::model::IdentifierModel::Paper;
+        assert!(deserialize(&serialize(&forged).unwrap()).is_err());
+    }
+
     #[test]
     fn every_truncation_and_every_bit_flip_is_refused() {
         let blob = serialize(&running_data()).unwrap();

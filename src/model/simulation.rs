@@ -632,6 +632,12 @@ impl Simulation {
         &self.config
     }
 
+    /// The configuration, writable: for tests that forge inconsistent states.
+    #[cfg(test)]
+    pub(crate) fn config_mut_for_tests(&mut self) -> &mut Config {
+        &mut self.config
+    }
+
     /// Current time, s.
     pub fn time(&self) -> f64 {
         self.run.time
