@@ -1,15 +1,21 @@
-"""A dependency-free text progress bar for long runs (written to stderr)."""
+"""The progress bar of long runs (written to stderr), drawn by tqdm.
+
+``Progress`` keeps the interface of the earlier hand-written bar: absolute ``update(done)``,
+``close()``, a context manager, silent unless enabled (by default only when the stream is a
+terminal, so logs of CI runs stay clean)."""
 
 from __future__ import annotations
 
 import sys
-import time
+
+from tqdm import tqdm
 
 
 class Progress:
     """``with Progress(total, "exp1") as p: ... p.update(i)``; silent when ``enabled`` is False.
 
-    ``enabled=None`` shows the bar only when stderr is a terminal, so logs of CI runs stay clean.
+    ``enabled=None`` shows the bar only when the stream (default stderr) is a terminal. ``width``
+    is the width of the bar itself in characters, ``interval`` the least time between redraws (s).
     """
 
     def __init__(self, total: int, label: str = "", enabled: bool | None = None, width: int = 30,
@@ -19,12 +25,15 @@ class Progress:
         self.stream = stream or sys.stderr
         if enabled is None:
             enabled = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.enabled = enabled
+        self.enabled = bool(enabled)
         self.width = width
         self.interval = interval
-        self._last = 0.0
-        self._start = time.monotonic()
-        self._shown = False
+        self._bar = None
+        if self.enabled:
+            self._bar = tqdm(total=self.total, desc=f"{label:>12s}", file=self.stream, mininterval=interval,
+                             leave=True, dynamic_ncols=False,
+                             bar_format="{desc} |{bar:%d}| {percentage:5.1f} %% {elapsed} (eta {remaining})"
+                             % width)
 
     def __enter__(self):
         return self
@@ -33,25 +42,15 @@ class Progress:
         self.close()
 
     def update(self, done: int):
-        if not self.enabled:
+        """Sets the bar to ``done`` of ``total`` (an absolute count, clipped to [0, total])."""
+        if self._bar is None:
             return
-        now = time.monotonic()
-        if now - self._last < self.interval and done < self.total:
-            return
-        self._last = now
-        frac = min(max(done / self.total, 0.0), 1.0)
-        n = int(round(frac * self.width))
-        elapsed = now - self._start
-        eta = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
-        bar = "#" * n + "-" * (self.width - n)
-        self.stream.write(f"\r{self.label:>12s} [{bar}] {100 * frac:5.1f} %  {elapsed:6.1f} s"
-                          + (f"  (eta {eta:5.1f} s)" if frac < 1 and eta == eta else "          "))
-        self.stream.flush()
-        self._shown = True
+        done = min(max(int(done), 0), self.total)
+        if done != self._bar.n:
+            self._bar.update(done - self._bar.n)
 
     def close(self):
-        if self.enabled:
+        if self._bar is not None:
             self.update(self.total)
-            if self._shown:
-                self.stream.write("\n")
-                self.stream.flush()
+            self._bar.close()
+            self._bar = None

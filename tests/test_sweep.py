@@ -1,0 +1,315 @@
+"""mrdamper-sweep (mrdamper_fmu.sweep): the IDA sweep on Dask, its result directory, --resume, failures,
+and the report; with 2 records × 2 intensities × 2 cases on the first seconds of the records."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+try:
+    import mrdamper_fmu  # noqa: F401
+except ModuleNotFoundError:
+    sys.path.insert(0, str(ROOT / "python"))
+pytest.importorskip("dask.distributed")
+pytest.importorskip("pyarrow")
+
+from mrdamper_fmu import sweep as sw  # noqa: E402
+from mrdamper_fmu import synthetic  # noqa: E402
+from mrdamper_fmu.sweep_report import fit_fragility  # noqa: E402
+
+RECORDS = "ELC180,SYL090"
+PGA = "0.1,0.3"
+CASES = "uncontrolled,semi-active-bank"
+DURATION = "3"
+N_RUNS = 8
+GRID = ["--records", RECORDS, "--pga", PGA, "--cases", CASES, "--duration", DURATION, "--no-report", "--no-progress"]
+
+
+def sweep_cmd(out, *extra):
+    return [sys.executable, "-m", "mrdamper_fmu.sweep", *GRID, "--out", str(out), *extra]
+
+
+def run_sweep(out, *extra, fmu=None, check=True, timeout=120):
+    env = {**os.environ, **({"MRDAMPER_FMU": str(fmu)} if fmu else {})}
+    p = subprocess.run(sweep_cmd(out, *extra), capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT)
+    if check:
+        assert p.returncode == 0, p.stdout + p.stderr
+    return p
+
+
+@pytest.fixture(scope="module")
+def serial(fmu_path, tmp_path_factory):
+    """The grid run serially in one process: the reference table."""
+    out = tmp_path_factory.mktemp("serial")
+    p = run_sweep(out, "--scheduler", "none", fmu=fmu_path)
+    assert f"ran {N_RUNS} of {N_RUNS} runs" in p.stdout and "0 failed" in p.stdout, p.stdout
+    df = sw.read_results(out)
+    assert len(df) == N_RUNS and (df["status"] == "ok").all()
+    assert not (out / sw.RUNS).exists()  # merged into results.parquet
+    return out, df
+
+
+def test_serial_table(serial):
+    out, df = serial
+    assert list(df.columns) == list(sw.COLUMNS)
+    assert set(df["case"]) == {"uncontrolled", "semi-active-bank"}
+    assert sorted(set(df["pga_g"])) == [0.1, 0.3]
+    assert (df["duration_s"] == 3.0).all() and (df["n_steps"] == 12000).all()
+    unc, sa = df[df["case"] == "uncontrolled"], df[df["case"] == "semi-active-bank"]
+    assert (unc["peak_damper_force_N"] == 0).all() and unc["identifier_nrmse"].isna().all()
+    assert (sa["peak_damper_force_N"] > 50).all() and sa["mean_voltage_V"].between(0, 2.25).all()
+    assert (sa["identifier_model"] == 2).all() and sa["identifier_nrmse"].between(0, 1).all()
+    assert (sa["rms_force_tracking_error_N"] > 0).all()
+    # the damper reduces the first story's drift, record by record
+    assert (sa["peak_drift_1_m"].to_numpy() < unc["peak_drift_1_m"].to_numpy()).all()
+    # the frame responds more at the larger PGA, record by record
+    for (rec, case), d in df.groupby(["record", "case"]):
+        d = d.sort_values("pga_g")
+        assert d["max_drift_m"].iloc[1] > d["max_drift_m"].iloc[0], (rec, case)
+
+
+def test_local_cluster_equals_serial(serial, fmu_path, tmp_path):
+    p = run_sweep(tmp_path, "--scheduler", "local", "--workers", "2", fmu=fmu_path)
+    assert "LocalCluster, 2 worker processes" in p.stdout + p.stderr
+    df = sw.read_results(tmp_path)
+    assert df["worker"].nunique() == 2  # both workers ran some of the runs
+    assert sw.comparable(df).equals(sw.comparable(serial[1]))
+
+
+def _result_files(out: Path) -> list[Path]:
+    d = out / sw.RUNS
+    return sorted(d.glob("*.parquet")) if d.is_dir() else []
+
+
+def _wait_for_results(proc, out: Path, timeout: float = 60.0) -> list[Path]:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        files = _result_files(out)
+        if files:
+            return files
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    raise AssertionError("no result within the timeout")
+
+
+def test_worker_killed_mid_sweep(serial, fmu_path, tmp_path):
+    """SIGKILL one of the LocalCluster's two worker processes as soon as the first run is written:
+    Dask reruns its task elsewhere, the nanny restarts the worker, every row arrives, as serially."""
+    env = {**os.environ, "MRDAMPER_FMU": str(fmu_path)}
+    proc = subprocess.Popen(sweep_cmd(tmp_path, "--scheduler", "local", "--workers", "2"), cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        files = _wait_for_results(proc, tmp_path)
+        import pyarrow.parquet as pq
+
+        worker = pq.read_table(files[0]).column("worker")[0].as_py()
+        pid = int(worker.rsplit(":", 1)[1])
+        assert pid != proc.pid
+        os.kill(pid, signal.SIGKILL)
+        n_at_kill = len(_result_files(tmp_path))
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, stdout + stderr
+    assert n_at_kill < N_RUNS  # the kill came mid-sweep
+    df = sw.read_results(tmp_path)
+    assert len(df) == N_RUNS and (df["status"] == "ok").all()
+    assert sw.comparable(df).equals(sw.comparable(serial[1]))
+
+
+def test_interrupted_sweep_resumes(serial, fmu_path, tmp_path):
+    """The sweep process itself killed after its first run: --resume runs only the rest."""
+    env = {**os.environ, "MRDAMPER_FMU": str(fmu_path)}
+    proc = subprocess.Popen(sweep_cmd(tmp_path, "--scheduler", "none"), cwd=ROOT, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for_results(proc, tmp_path)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    done = len(_result_files(tmp_path))
+    assert 1 <= done < N_RUNS
+    p = run_sweep(tmp_path, "--scheduler", "none", fmu=fmu_path, check=False)
+    assert p.returncode != 0 and "--resume" in p.stderr  # not without --resume
+    p = run_sweep(tmp_path, "--scheduler", "none", "--resume", fmu=fmu_path)
+    assert f"{done} already in" in p.stdout and f"ran {N_RUNS - done} of {N_RUNS}" in p.stdout, p.stdout
+    assert sw.comparable(sw.read_results(tmp_path)).equals(sw.comparable(serial[1]))
+
+
+def test_resume_complete_directory_runs_nothing(serial, fmu_path, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(serial[0], out)
+    before = {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.iterdir()}
+    p = run_sweep(out, "--scheduler", "local", "--resume", fmu=fmu_path)
+    assert f"{N_RUNS} already in" in p.stdout and f"ran 0 of {N_RUNS}" in p.stdout, p.stdout
+    assert "LocalCluster" not in p.stdout + p.stderr  # no cluster started for nothing
+    assert {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.iterdir()} == before
+    # other settings are refused on resume
+    p = subprocess.run([*sweep_cmd(out, "--resume"), "--time-scale", "0.5"], capture_output=True, text=True, cwd=ROOT)
+    assert p.returncode != 0 and "time_scale = 0.2 (now 0.5)" in p.stderr
+
+
+def test_corrupt_record_is_a_recorded_error(fmu_path, tmp_path):
+    bad = tmp_path / "BROKEN-hor1.AT2"
+    bad.write_text("PEER\nbroken\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS=   5, DT=   .0100 SEC\n 0.1 0.2 0.3\n")
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "mrdamper_fmu.sweep", "--records", f"{bad},ELC180", "--synthetic", "1",
+                        "--seed", "3", "--pga", "0.2", "--cases", "uncontrolled,passive-off", "--duration", "1",
+                        "--scheduler", "none",
+                        "--no-progress", "--out", str(out)], capture_output=True, text=True, cwd=ROOT,
+                       env={**os.environ, "MRDAMPER_FMU": str(fmu_path)}, timeout=120)
+    assert p.returncode == 1, p.stdout + p.stderr  # the sweep finished, with failed runs
+    assert "2 failed" in p.stdout
+    df = sw.read_results(out)
+    assert len(df) == 6
+    assert list(dict.fromkeys(df["record"])) == ["RSN6_IMPVALL.I_I-ELC180-hor1", "BROKEN-hor1", "synthetic-firm-s3-000"]
+    syn = df[df["record"] == "synthetic-firm-s3-000"]
+    assert (syn["status"] == "ok").all() and (syn["source"] == "synthetic:firm:3:0").all()
+    assert np.allclose(syn["record_pga_g"], 1.0) and np.allclose(syn["duration_s"], 1.0)
+    broken = df[df["record"] == "BROKEN-hor1"]
+    assert (broken["status"] == "error").all()
+    assert broken["error"].str.contains("NPTS = 5 but 3 values").all()
+    assert np.isnan(broken["max_drift_m"]).all()
+    assert (df[df["record"] != "BROKEN-hor1"]["status"] == "ok").all()
+    # the report (written at the end of the sweep) lists them
+    md = (out / "report.md").read_text()
+    assert "## Failed runs" in md and "BROKEN-hor1__0.2g__uncontrolled" in md
+
+
+def test_report_is_byte_stable(serial, tmp_path):
+    """--report in a new process and write_report in this one give the same bytes."""
+    from mrdamper_fmu.sweep_report import write_report
+
+    names = ("report.md", "ida.png", "ida_medians.png", "fragility.png")
+    out = tmp_path / "r"
+    shutil.copytree(serial[0], out)
+    p = subprocess.run([sys.executable, "-m", "mrdamper_fmu.sweep", "--report", str(out)], capture_output=True,
+                       text=True, cwd=ROOT, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+    first = {n: (out / n).read_bytes() for n in names}
+    for n in names:
+        (out / n).unlink()
+    assert sorted(p.name for p in write_report(out)) == sorted(names)
+    assert {n: (out / n).read_bytes() for n in names} == first
+    md = first["report.md"].decode()
+    assert "| semi-active-bank | " in md and "## Fragility" in md and "## Peak reductions" in md
+
+
+def test_committed_report_matches_its_results(tmp_path):
+    """docs/sweep/report.md is what --report makes of docs/sweep/results.parquet."""
+    from mrdamper_fmu.sweep_report import write_report
+
+    d = ROOT / "docs" / "sweep"
+    for name in (sw.RESULTS, sw.SETTINGS):
+        shutil.copy(d / name, tmp_path / name)
+    write_report(tmp_path)
+    assert (tmp_path / "report.md").read_text() == (d / "report.md").read_text()
+    df = sw.read_results(d)
+    assert len(df) == 8 * 8 * 6 and (df["status"] == "ok").all()
+
+
+def test_console_script():
+    exe = Path(sys.executable).parent / "mrdamper-sweep"
+    if not exe.exists():
+        pytest.skip("mrdamper-sweep not installed next to this interpreter")
+    p = subprocess.run([str(exe), "--help"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "--scheduler" in p.stdout and "RSN6_IMPVALL.I_I-ELC180-hor1" in p.stdout
+
+
+def test_records_and_cases():
+    assert len(sw.resolve_records("all")) == 8
+    assert sw.resolve_records("none") == {}
+    assert list(sw.resolve_records("elc270,PUL164")) == ["RSN6_IMPVALL.I_I-ELC270-hor2", "RSN77_SFERN_PUL164-hor1"]
+    with pytest.raises(ValueError, match="ambiguous"):
+        sw.resolve_records("ELC")
+    for name, src in sw.resolve_records("all").items():
+        g = sw.load_record(src)
+        assert g.npts > 500 and "UP" not in name
+    assert sw.parse_cases("all") == list(sw.CASES)
+    assert sw.run_key("RSN6_IMPVALL.I_I-ELC180-hor1", 0.1, "passive-on") == "RSN6_IMPVALL.I_I-ELC180-hor1__0.1g__passive-on"
+
+
+def test_cases_are_those_of_the_building_example():
+    spec = importlib.util.spec_from_file_location("building_example", ROOT / "examples" / "building.py")
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    assert tuple(ex.CASES) == sw.CASES
+    assert ex.INVERSE_CASES == sw.INVERSE_CASES and ex.LQR == sw.LQR and ex.SMOOTHING == sw.SMOOTHING
+    from mrdamper_fmu import building as b
+
+    frame = b.ShearFrame()
+    for case in sw.CASES:
+        mine, theirs = sw.case_kwargs(case, frame, b.V_MAX), ex.case_kwargs(case, frame, b.V_MAX)
+        assert mine.keys() == theirs.keys(), case
+        for k in mine:
+            a, c = mine[k], theirs[k]
+            if hasattr(a, "__dataclass_fields__"):
+                assert type(a) is type(c)
+                for f in a.__dataclass_fields__:
+                    x, y = getattr(a, f), getattr(c, f)
+                    assert np.array_equal(x, y, equal_nan=True) if isinstance(x, (np.ndarray, float)) else x == y, (case, f)
+            else:
+                assert a == c, (case, k)
+
+
+def test_synthetic_records():
+    a = synthetic.generate(7, 3)
+    b = synthetic.generate(7, 3)
+    assert np.array_equal(a.accel, b.accel) and a.dt == synthetic.DT
+    assert a.pga == pytest.approx(9.80665) and a.duration == pytest.approx(30.0)
+    assert not np.array_equal(a.accel, synthetic.generate(7, 4).accel)
+    assert not np.array_equal(a.accel, synthetic.generate(8, 3).accel)
+    # the envelope: quiet start, strong phase, decayed end
+    rms = lambda s: float(np.sqrt(np.mean(s * s)))  # noqa: E731
+    n = a.npts
+    assert rms(a.accel[: n // 60]) < 0.1 * rms(a.accel[n // 6: n // 3]) > 10 * rms(a.accel[-n // 15:])
+    # the Clough-Penzien spectrum: energy around omega_g (15 rad/s, 2.4 Hz), little below omega_f
+    f = np.fft.rfftfreq(n, a.dt)
+    p = np.abs(np.fft.rfft(a.accel)) ** 2
+    assert 1.0 < np.sum(f * p) / np.sum(p) < 6.0
+    assert np.sum(p[f < 0.1]) < 1e-3 * np.sum(p)
+    recs = sw.synthetic_records(2, 5)
+    assert list(recs) == ["synthetic-firm-s5-000", "synthetic-firm-s5-001"]
+    assert np.array_equal(sw.load_record(recs["synthetic-firm-s5-001"]).accel, synthetic.generate(5, 1).accel)
+
+
+def test_fragility_fit_recovers_a_lognormal():
+    from scipy.stats import norm
+
+    pga = np.array([0.05, 0.1, 0.2, 0.3, 0.5, 0.8])
+    n = np.full(len(pga), 4000)
+    k = np.round(n * norm.cdf(np.log(pga / 0.25) / 0.45)).astype(int)
+    fit = fit_fragility(pga, n, k)
+    assert fit["status"] == "fit"
+    assert fit["theta"] == pytest.approx(0.25, rel=0.02) and fit["beta"] == pytest.approx(0.45, rel=0.03)
+    assert fit_fragility(pga, n, np.zeros(len(pga)))["status"] == "none exceed"
+    assert fit_fragility(pga, n, n)["status"] == "all exceed"
+
+
+def test_progress_bar_interface(capsys):
+    import io
+
+    from mrdamper_fmu.progress import Progress
+
+    s = io.StringIO()
+    with Progress(100, "test", enabled=True, stream=s, interval=0.0) as p:
+        for i in range(0, 100, 10):
+            p.update(i)
+    assert "100.0 %" in s.getvalue() and "test" in s.getvalue()
+    with Progress(10, "quiet", stream=io.StringIO()) as p:  # not a terminal: silent
+        p.update(5)
+    assert p._bar is None
