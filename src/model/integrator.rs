@@ -5,9 +5,11 @@
 //! Dormand-Prince 5(4) (Dormand & Prince 1980; Hairer, Nørsett & Wanner, *Solving ODEs I*,
 //! §II.5) with FSAL, the local-extrapolation error estimate and Hairer's PI step-size
 //! controller (DOPRI5's `beta = 0.04`), which keeps the step near the stability boundary
-//! without the accept/reject oscillation a plain controller shows on this stiff plant.
+//! without the accept/reject oscillation a plain controller shows on this stiff plant. The
+//! adaptive loop itself is [`super::step_control`]'s, shared with the Rosenbrock method.
 //! Everything lives on the stack: `[f64; N]` states, no allocation, no dynamic dispatch.
 
+use super::step_control::{ErrorNorm, StepControl, Stepper, Trial};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -65,9 +67,6 @@ impl fmt::Display for IntegrationError {
 }
 
 impl std::error::Error for IntegrationError {}
-
-/// Smallest first step of a segment, as a fraction of the segment.
-pub(crate) const MIN_START_FRACTION: f64 = 1e-8;
 
 /// Step budget of one call: at the Spencer preset's stiffness a 1 ms step needs about ten.
 pub const MAX_STEPS_PER_CALL: u64 = 200_000;
@@ -174,119 +173,71 @@ impl Dopri5 {
         scale: &[f64; N],
         stats: &mut IntegratorStats,
     ) -> Result<(), IntegrationError> {
-        use tableau::*;
-        if duration <= 0.0 {
-            return Ok(());
-        }
-        let mut tau = 0.0;
-        let mut k1 = system.rhs(0.0, y);
-        stats.rhs_evaluations += 1;
-        let mut h = if self.next_step > 0.0 {
-            // The hint of the previous segment, but not below 1e-8 of this one: a tiny segment
-            // (a master's sliver of a step) must not leave a hint that the next, ordinary
-            // segment cannot grow from before the step-size floor.
-            self.next_step.max(MIN_START_FRACTION * duration)
-        } else {
-            self.initial_step(system, duration, y, &k1, scale, stats)
-        };
-        let mut steps = 0u64;
-        let mut last_rejected = false;
-        loop {
-            let remaining = duration - tau;
-            // Stretch the last step by up to 1 % rather than leave a sliver (HNW's DOPRI5).
-            let truncated = 1.01 * h >= remaining;
-            let hs = if truncated { remaining } else { h };
-            if hs <= f64::EPSILON * duration.max(tau) {
-                return Err(IntegrationError::StepSizeUnderflow { tau });
-            }
-            steps += 1;
-            if steps > MAX_STEPS_PER_CALL {
-                return Err(IntegrationError::TooManySteps);
-            }
-            let k2 = system.rhs(tau + C2 * hs, &combine(y, hs, [A21], [&k1]));
-            let k3 = system.rhs(tau + C3 * hs, &combine(y, hs, [A31, A32], [&k1, &k2]));
-            let k4 = system.rhs(
-                tau + C4 * hs,
-                &combine(y, hs, [A41, A42, A43], [&k1, &k2, &k3]),
-            );
-            let k5 = system.rhs(
-                tau + C5 * hs,
-                &combine(y, hs, [A51, A52, A53, A54], [&k1, &k2, &k3, &k4]),
-            );
-            let k6 = system.rhs(
-                tau + hs,
-                &combine(y, hs, [A61, A62, A63, A64, A65], [&k1, &k2, &k3, &k4, &k5]),
-            );
-            let y_new = combine(y, hs, [B1, B3, B4, B5, B6], [&k1, &k3, &k4, &k5, &k6]);
-            let k7 = system.rhs(tau + hs, &y_new);
-            stats.rhs_evaluations += 6;
+        self.integrate_segment::<DopriStepper<N>, S, N>(system, duration, y, scale, stats)
+    }
+}
 
-            let mut sum = 0.0;
-            for i in 0..N {
-                let e = hs
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let tolerance = self.rtol * (scale[i] + y[i].abs().max(y_new[i].abs()));
-                let r = e / tolerance;
-                sum += r * r;
-            }
-            let error = (sum / N as f64).sqrt();
-            if !error.is_finite() {
-                // A hard rejection: shrink the step a lot and retry.
-                stats.rejected_steps += 1;
-                last_rejected = true;
-                h = hs * FAC_MIN;
-                continue;
-            }
-            let (error_alpha, error_beta) = controller_powers(error);
-            if error <= 1.0 {
-                let fac = (error_alpha / self.previous_error_power / SAFETY)
-                    .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut h_new = hs / fac;
-                if last_rejected {
-                    // HNW: no growth right after a rejection (damps reject cascades at the
-                    // stability boundary).
-                    h_new = h_new.min(hs);
-                }
-                last_rejected = false;
-                self.previous_error_power = error_beta.max(controller_powers(1e-4).1);
-                stats.accepted_steps += 1;
-                *y = y_new;
-                k1 = k7;
-                tau += hs;
-                if truncated {
-                    // Keep the controller's proposal for a full step, not the truncated one.
-                    self.next_step = h.max(h_new);
-                    break;
-                }
-                h = h_new;
-            } else {
-                stats.rejected_steps += 1;
-                last_rejected = true;
-                h = hs / (error_alpha / SAFETY).min(1.0 / FAC_MIN);
-            }
-        }
-        if y.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(IntegrationError::NonFinite)
-        }
+/// Hairer's PI controller of DOPRI5 (`beta = 0.04`) for the order-4 error estimate.
+impl StepControl for Dopri5 {
+    const FAC_MIN: f64 = FAC_MIN;
+
+    #[inline]
+    fn rtol(&self) -> f64 {
+        self.rtol
     }
 
-    /// Hairer's starting-step heuristic (HNW I, §II.4): an explicit Euler step sized so that its
-    /// estimated error is at tolerance, checked with a second derivative estimate.
-    fn initial_step<S: OdeSystem<N>, const N: usize>(
-        &self,
+    #[inline]
+    fn next_step(&mut self) -> &mut f64 {
+        &mut self.next_step
+    }
+
+    #[inline]
+    fn accepted(&mut self, error: f64, h: f64) -> f64 {
+        let (error_alpha, error_beta) = controller_powers(error);
+        let fac =
+            (error_alpha / self.previous_error_power / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        self.previous_error_power = error_beta.max(controller_powers(1e-4).1);
+        h / fac
+    }
+
+    #[inline]
+    fn rejected(&self, error: f64, h: f64) -> f64 {
+        let (error_alpha, _) = controller_powers(error);
+        h / (error_alpha / SAFETY).min(1.0 / FAC_MIN)
+    }
+}
+
+/// The stages of Dormand-Prince 5(4), carrying f at the current point (FSAL).
+struct DopriStepper<const N: usize> {
+    /// f(τ, y) at the current point.
+    k1: [f64; N],
+    /// f at the end of the last trial, the next k1 once that is accepted.
+    k7: [f64; N],
+}
+
+impl<S: OdeSystem<N>, const N: usize> Stepper<S, N> for DopriStepper<N> {
+    #[inline]
+    fn start(system: &S, y: &[f64; N], stats: &mut IntegratorStats) -> Self {
+        let k1 = system.rhs(0.0, y);
+        stats.rhs_evaluations += 1;
+        DopriStepper { k1, k7: k1 }
+    }
+
+    /// Hairer's starting-step heuristic (HNW I, §II.4): an explicit Euler step sized so that
+    /// its estimated error is at tolerance, checked with a second derivative estimate.
+    fn first_step(
+        &mut self,
         system: &S,
         duration: f64,
         y: &[f64; N],
-        f0: &[f64; N],
-        scale: &[f64; N],
+        error_norm: &ErrorNorm<N>,
         stats: &mut IntegratorStats,
     ) -> f64 {
+        let (rtol, scale, f0) = (error_norm.rtol, error_norm.scale, &self.k1);
         let norm = |v: &[f64; N]| -> f64 {
             let mut sum = 0.0;
             for i in 0..N {
-                let sc = self.rtol * (scale[i] + y[i].abs());
+                let sc = rtol * (scale[i] + y[i].abs());
                 sum += (v[i] / sc) * (v[i] / sc);
             }
             (sum / N as f64).sqrt()
@@ -316,5 +267,47 @@ impl Dopri5 {
             (0.01 / d1.max(d2)).powf(0.2)
         };
         (100.0 * h0).min(h1).min(duration)
+    }
+
+    #[inline]
+    fn trial(
+        &mut self,
+        system: &S,
+        tau: f64,
+        hs: f64,
+        y: &[f64; N],
+        norm: &ErrorNorm<N>,
+        stats: &mut IntegratorStats,
+    ) -> Option<Trial<N>> {
+        use tableau::*;
+        let k1 = &self.k1;
+        let k2 = system.rhs(tau + C2 * hs, &combine(y, hs, [A21], [k1]));
+        let k3 = system.rhs(tau + C3 * hs, &combine(y, hs, [A31, A32], [k1, &k2]));
+        let k4 = system.rhs(
+            tau + C4 * hs,
+            &combine(y, hs, [A41, A42, A43], [k1, &k2, &k3]),
+        );
+        let k5 = system.rhs(
+            tau + C5 * hs,
+            &combine(y, hs, [A51, A52, A53, A54], [k1, &k2, &k3, &k4]),
+        );
+        let k6 = system.rhs(
+            tau + hs,
+            &combine(y, hs, [A61, A62, A63, A64, A65], [k1, &k2, &k3, &k4, &k5]),
+        );
+        let y_new = combine(y, hs, [B1, B3, B4, B5, B6], [k1, &k3, &k4, &k5, &k6]);
+        let k7 = system.rhs(tau + hs, &y_new);
+        stats.rhs_evaluations += 6;
+        let error = norm.rms(y, &y_new, |i| {
+            hs * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+        });
+        self.k7 = k7;
+        Some(Trial { y: y_new, error })
+    }
+
+    /// FSAL: f at the accepted trial's end is the next step's first stage.
+    #[inline]
+    fn advance(&mut self, _: &S, _: f64, _: &[f64; N], _: &mut IntegratorStats) {
+        self.k1 = self.k7;
     }
 }

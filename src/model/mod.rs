@@ -13,6 +13,7 @@ mod plant_ode;
 pub mod rosenbrock;
 pub mod scenario;
 pub mod simulation;
+mod step_control;
 
 pub use bank::{BankIdentifier, BankRecovered, BankSettings, IdentifierModel, InverseModel};
 pub use identifier::{ForceSource, Identifier, IdentifierSettings, Recovered};

@@ -12,12 +12,13 @@
 //!
 //! Formulation (Hairer & Wanner, *Solving ODEs II*, §IV.7, transformed variables):
 //! `G = I/(γ·h) − J`, `G·g_i = f(τ + α_i·h, y + Σ a_ij·g_j) + Σ (c_ij/h)·g_j + h·γ_i·∂f/∂τ`,
-//! `y⁺ = y + Σ b_i·g_i`, error estimate `Σ e_i·g_i`.
+//! `y⁺ = y + Σ b_i·g_i`, error estimate `Σ e_i·g_i`. The adaptive loop around the step is
+//! [`super::step_control`]'s, shared with Dormand-Prince.
 
-use super::integrator::{
-    IntegrationError, IntegratorStats, OdeSystem, MAX_STEPS_PER_CALL, MIN_START_FRACTION,
-};
+use super::integrator::{IntegrationError, IntegratorStats, OdeSystem};
+use super::step_control::{ErrorNorm, StepControl, Stepper, Trial};
 use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
 
 /// f, ∂f/∂y and ∂f/∂τ at one point.
 #[derive(Clone, Copy, Debug)]
@@ -261,117 +262,124 @@ impl Rosenbrock4 {
         scale: &[f64; N],
         stats: &mut IntegratorStats,
     ) -> Result<(), IntegrationError> {
-        use tableau::*;
-        if duration <= 0.0 {
-            return Ok(());
-        }
-        let mut tau = 0.0;
-        let mut h = if self.next_step > 0.0 {
-            // The hint of the previous segment, but not below 1e-8 of this one: a tiny segment
-            // (a master's sliver of a step) must not leave a hint that the next, ordinary
-            // segment cannot grow from before the step-size floor.
-            self.next_step.max(MIN_START_FRACTION * duration)
-        } else {
-            // Small enough for the stiffest start; the controller grows it within a few steps.
-            duration.min(1e-5)
-        };
-        let mut steps = 0u64;
-        let mut last_rejected = false;
-        // f and its derivatives at the current (τ, y); recomputed only after an accepted step.
-        let mut lin = system.linearize(0.0, y);
+        self.integrate_segment::<RosenbrockStepper<F, N>, S, N>(system, duration, y, scale, stats)
+    }
+}
+
+/// The elementary controller of the order-3 error estimate: local error ∝ h⁴, exponent 1/4.
+impl StepControl for Rosenbrock4 {
+    const FAC_MIN: f64 = FAC_MIN;
+
+    #[inline]
+    fn rtol(&self) -> f64 {
+        self.rtol
+    }
+
+    #[inline]
+    fn next_step(&mut self) -> &mut f64 {
+        &mut self.next_step
+    }
+
+    #[inline]
+    fn accepted(&mut self, error: f64, h: f64) -> f64 {
+        h * step_factor(error)
+    }
+
+    #[inline]
+    fn rejected(&self, error: f64, h: f64) -> f64 {
+        h * step_factor(error).min(1.0)
+    }
+}
+
+/// SAFETY·err^(−1/4) within the step-ratio bounds.
+#[inline]
+fn step_factor(error: f64) -> f64 {
+    (SAFETY / error.sqrt().sqrt()).clamp(FAC_MIN, FAC_MAX)
+}
+
+/// The stages of Shampine's method, solved with the factorization `F`, carrying f and its
+/// derivatives at the current point.
+struct RosenbrockStepper<F, const N: usize> {
+    /// f and its derivatives at the current (τ, y); recomputed only after an accepted step.
+    lin: Linearization<N>,
+    factors: PhantomData<F>,
+}
+
+impl<F: Factors<N>, S: StiffSystem<N>, const N: usize> Stepper<S, N> for RosenbrockStepper<F, N> {
+    #[inline]
+    fn start(system: &S, y: &[f64; N], stats: &mut IntegratorStats) -> Self {
+        let lin = system.linearize(0.0, y);
         stats.rhs_evaluations += 1;
         stats.jacobian_evaluations += 1;
-        loop {
-            let remaining = duration - tau;
-            // Stretch the last step by up to 1 % rather than leave a sliver.
-            let truncated = 1.01 * h >= remaining;
-            let hs = if truncated { remaining } else { h };
-            if hs <= f64::EPSILON * duration.max(tau) {
-                return Err(IntegrationError::StepSizeUnderflow { tau });
-            }
-            steps += 1;
-            if steps > MAX_STEPS_PER_CALL {
-                return Err(IntegrationError::TooManySteps);
-            }
-            let mut g = lin.jacobian;
-            let diagonal = 1.0 / (GAMMA * hs);
-            for (i, row) in g.iter_mut().enumerate() {
-                for v in row.iter_mut() {
-                    *v = -*v;
-                }
-                row[i] += diagonal;
-            }
-            let Some(lu) = F::new(g) else {
-                stats.rejected_steps += 1;
-                last_rejected = true;
-                h = hs * FAC_MIN;
-                continue;
-            };
-            let ft = &lin.time_derivative;
-            let inv_h = 1.0 / hs;
-            let g1 = lu.solve(axpy(&lin.f, [hs * GAMMA1], [ft]));
-            let f2 = system.rhs(tau + ALPHA2 * hs, &axpy(y, [A21], [&g1]));
-            let g2 = lu.solve(axpy(&f2, [hs * GAMMA2, C21 * inv_h], [ft, &g1]));
-            let f3 = system.rhs(tau + ALPHA3 * hs, &axpy(y, [A31, A32], [&g1, &g2]));
-            let g3 = lu.solve(axpy(
-                &f3,
-                [hs * GAMMA3, C31 * inv_h, C32 * inv_h],
-                [ft, &g1, &g2],
-            ));
-            // Stage 4 is evaluated at the point of stage 3: reuse f3.
-            let g4 = lu.solve(axpy(
-                &f3,
-                [hs * GAMMA4, C41 * inv_h, C42 * inv_h, C43 * inv_h],
-                [ft, &g1, &g2, &g3],
-            ));
-            stats.rhs_evaluations += 2;
-            let y_new = axpy(y, [B1, B2, B3, B4], [&g1, &g2, &g3, &g4]);
-            let mut sum = 0.0;
-            for i in 0..N {
-                let e = E1 * g1[i] + E2 * g2[i] + E4 * g4[i];
-                let tolerance = self.rtol * (scale[i] + y[i].abs().max(y_new[i].abs()));
-                let r = e / tolerance;
-                sum += r * r;
-            }
-            let error = (sum / N as f64).sqrt();
-            if !error.is_finite() {
-                stats.rejected_steps += 1;
-                last_rejected = true;
-                h = hs * FAC_MIN;
-                continue;
-            }
-            // Local error of the embedded order-3 solution ∝ h⁴: exponent 1/4.
-            let fac = (SAFETY / error.sqrt().sqrt()).clamp(FAC_MIN, FAC_MAX);
-            if error <= 1.0 {
-                let mut h_new = hs * fac;
-                if last_rejected {
-                    // No growth right after a rejection (damps reject cascades).
-                    h_new = h_new.min(hs);
-                }
-                last_rejected = false;
-                stats.accepted_steps += 1;
-                *y = y_new;
-                tau += hs;
-                if truncated {
-                    // Keep the controller's proposal for a full step, not the truncated one.
-                    self.next_step = h.max(h_new);
-                    break;
-                }
-                h = h_new;
-                lin = system.linearize(tau, y);
-                stats.rhs_evaluations += 1;
-                stats.jacobian_evaluations += 1;
-            } else {
-                stats.rejected_steps += 1;
-                last_rejected = true;
-                h = hs * fac.min(1.0);
-            }
+        RosenbrockStepper {
+            lin,
+            factors: PhantomData,
         }
-        if y.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(IntegrationError::NonFinite)
+    }
+
+    /// Small enough for the stiffest start; the controller grows it within a few steps.
+    #[inline]
+    fn first_step(
+        &mut self,
+        _: &S,
+        duration: f64,
+        _: &[f64; N],
+        _: &ErrorNorm<N>,
+        _: &mut IntegratorStats,
+    ) -> f64 {
+        duration.min(1e-5)
+    }
+
+    #[inline]
+    fn trial(
+        &mut self,
+        system: &S,
+        tau: f64,
+        hs: f64,
+        y: &[f64; N],
+        norm: &ErrorNorm<N>,
+        stats: &mut IntegratorStats,
+    ) -> Option<Trial<N>> {
+        use tableau::*;
+        let lin = &self.lin;
+        let mut g = lin.jacobian;
+        let diagonal = 1.0 / (GAMMA * hs);
+        for (i, row) in g.iter_mut().enumerate() {
+            for v in row.iter_mut() {
+                *v = -*v;
+            }
+            row[i] += diagonal;
         }
+        let lu = F::new(g)?;
+        let ft = &lin.time_derivative;
+        let inv_h = 1.0 / hs;
+        let g1 = lu.solve(axpy(&lin.f, [hs * GAMMA1], [ft]));
+        let f2 = system.rhs(tau + ALPHA2 * hs, &axpy(y, [A21], [&g1]));
+        let g2 = lu.solve(axpy(&f2, [hs * GAMMA2, C21 * inv_h], [ft, &g1]));
+        let f3 = system.rhs(tau + ALPHA3 * hs, &axpy(y, [A31, A32], [&g1, &g2]));
+        let g3 = lu.solve(axpy(
+            &f3,
+            [hs * GAMMA3, C31 * inv_h, C32 * inv_h],
+            [ft, &g1, &g2],
+        ));
+        // Stage 4 is evaluated at the point of stage 3: reuse f3.
+        let g4 = lu.solve(axpy(
+            &f3,
+            [hs * GAMMA4, C41 * inv_h, C42 * inv_h, C43 * inv_h],
+            [ft, &g1, &g2, &g3],
+        ));
+        stats.rhs_evaluations += 2;
+        let y_new = axpy(y, [B1, B2, B3, B4], [&g1, &g2, &g3, &g4]);
+        let error = norm.rms(y, &y_new, |i| E1 * g1[i] + E2 * g2[i] + E4 * g4[i]);
+        Some(Trial { y: y_new, error })
+    }
+
+    /// A new linearization at the accepted trial's end.
+    #[inline]
+    fn advance(&mut self, system: &S, tau: f64, y: &[f64; N], stats: &mut IntegratorStats) {
+        self.lin = system.linearize(tau, y);
+        stats.rhs_evaluations += 1;
+        stats.jacobian_evaluations += 1;
     }
 }
 
