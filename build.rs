@@ -135,62 +135,128 @@ fn elements<'a, 'i>(node: Node<'a, 'i>) -> impl Iterator<Item = Node<'a, 'i>> {
     node.children().filter(|c| c.is_element())
 }
 
+fn attr(node: Node, name: &str) -> Option<String> {
+    node.attribute(name).map(str::to_owned)
+}
+
+/// The problems found so far, each with the line of the element it is about.
+struct Errors(Vec<String>);
+
+impl Errors {
+    fn at(&mut self, node: Node, msg: String) {
+        self.0.push(format!("line {}: {msg}", line(node)));
+    }
+}
+
+/// Every problem is collected, in the order of the checks below; the checks of the children
+/// run only when all the required children are there.
 fn check(text: &str) -> Result<ModelDescription, Vec<String>> {
     let doc = roxmltree::Document::parse(text).map_err(|e| vec![format!("XML: {e}")])?;
-    let mut errors = Vec::new();
-    let mut err = |node: Node, msg: String| errors.push(format!("line {}: {msg}", line(node)));
+    let mut errors = Errors(Vec::new());
     let root = doc.root_element();
     if root.tag_name().name() != "fmiModelDescription" {
-        err(
+        errors.at(
             root,
             "the root element must be <fmiModelDescription>".into(),
         );
-        return Err(errors);
+        return Err(errors.0);
     }
+    let (guid, model_name, generation_tool) = check_root_attributes(root, &mut errors);
+    let children = check_children(root, &mut errors);
+    let (
+        Some(cs),
+        Some(units_node),
+        Some(log_node),
+        Some(experiment),
+        Some(vars_node),
+        Some(structure),
+    ) = (
+        children.get("CoSimulation").copied(),
+        children.get("UnitDefinitions").copied(),
+        children.get("LogCategories").copied(),
+        children.get("DefaultExperiment").copied(),
+        children.get("ModelVariables").copied(),
+        children.get("ModelStructure").copied(),
+    )
+    else {
+        return Err(errors.0);
+    };
+    let model_identifier = check_cosimulation(cs, &mut errors);
+    let units = check_unit_definitions(units_node, &mut errors);
+    let log_categories = check_log_categories(log_node, &mut errors);
+    let (start_time, stop_time, step_size) = check_default_experiment(experiment, &mut errors);
+    let variables = check_variables(vars_node, &units, &mut errors);
+    let (outputs, initial_unknowns) = check_model_structure(structure, &variables, &mut errors);
 
-    // --- root attributes
-    let attr = |node: Node, name: &str| node.attribute(name).map(str::to_owned);
+    if errors.0.is_empty() {
+        Ok(ModelDescription {
+            guid,
+            model_name,
+            model_identifier,
+            generation_tool,
+            start_time,
+            stop_time,
+            step_size,
+            log_categories,
+            variables,
+            outputs,
+            initial_unknowns,
+        })
+    } else {
+        Err(errors.0)
+    }
+}
+
+/// The attributes of `<fmiModelDescription>`: (guid, modelName, generationTool).
+fn check_root_attributes(root: Node, errors: &mut Errors) -> (String, String, String) {
     if root.attribute("fmiVersion") != Some("2.0") {
-        err(root, "fmiVersion must be \"2.0\"".into());
+        errors.at(root, "fmiVersion must be \"2.0\"".into());
     }
     let guid = attr(root, "guid").unwrap_or_default();
     if !is_braced_guid(&guid) {
-        err(
+        errors.at(
             root,
             format!("guid {guid:?} must look like {{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}}"),
         );
     }
     let model_name = attr(root, "modelName").unwrap_or_default();
     if model_name.is_empty() {
-        err(root, "modelName is missing".into());
+        errors.at(root, "modelName is missing".into());
     }
     let generation_tool = attr(root, "generationTool").unwrap_or_default();
     if generation_tool.is_empty() {
-        err(root, "generationTool is missing".into());
+        errors.at(root, "generationTool is missing".into());
     }
     if root.attribute("variableNamingConvention") != Some("flat") {
-        err(root, "variableNamingConvention must be \"flat\"".into());
+        errors.at(root, "variableNamingConvention must be \"flat\"".into());
     }
     if root.attribute("numberOfEventIndicators") != Some("0") {
-        err(
+        errors.at(
             root,
             "numberOfEventIndicators must be \"0\" (Co-Simulation only)".into(),
         );
     }
+    (guid, model_name, generation_tool)
+}
 
-    // --- child order (FMI 2.0 XSD: a sequence)
+/// The children of `<fmiModelDescription>` by name: in the FMI 2.0 XSD's order (a sequence),
+/// the required ones present, none the binary does not implement.
+fn check_children<'a, 'i>(
+    root: Node<'a, 'i>,
+    errors: &mut Errors,
+) -> HashMap<&'a str, Node<'a, 'i>> {
     let mut last = None;
     let mut children: HashMap<&str, Node> = HashMap::new();
     for child in elements(root) {
         let name = child.tag_name().name();
         match CHILD_ORDER.iter().position(|(n, _)| *n == name) {
-            None => err(
+            None => errors.at(
                 child,
                 format!("unexpected element <{name}> in <fmiModelDescription>"),
             ),
             Some(pos) => {
                 if last.is_some_and(|l| pos <= l) {
-                    err(
+                    errors.at(
                         child,
                         format!(
                             "<{name}> is out of the FMI 2.0 XSD order (or repeated): expected {}",
@@ -209,61 +275,53 @@ fn check(text: &str) -> Result<ModelDescription, Vec<String>> {
     }
     for (name, required) in CHILD_ORDER {
         if required && !children.contains_key(name) {
-            err(root, format!("<{name}> is missing"));
+            errors.at(root, format!("<{name}> is missing"));
         }
     }
     if let Some(me) = children.get("ModelExchange") {
-        err(
+        errors.at(
             *me,
             "<ModelExchange> is not implemented by the binary (Co-Simulation only)".into(),
         );
     }
     if children.contains_key("TypeDefinitions") {
-        err(
+        errors.at(
             root,
             "<TypeDefinitions> is not supported by build.rs (declare units on each variable)"
                 .into(),
         );
     }
-    let (
-        Some(cs),
-        Some(units_node),
-        Some(log_node),
-        Some(experiment),
-        Some(vars_node),
-        Some(structure),
-    ) = (
-        children.get("CoSimulation").copied(),
-        children.get("UnitDefinitions").copied(),
-        children.get("LogCategories").copied(),
-        children.get("DefaultExperiment").copied(),
-        children.get("ModelVariables").copied(),
-        children.get("ModelStructure").copied(),
-    )
-    else {
-        return Err(errors);
-    };
+    children
+}
 
-    // --- CoSimulation capabilities
+/// `<CoSimulation>`: the capability flags the code implements, no children; its
+/// modelIdentifier.
+fn check_cosimulation(cs: Node, errors: &mut Errors) -> String {
     for (name, required, default) in names::CAPABILITIES {
         let value = cs.attribute(name).unwrap_or(default);
         if value != required {
-            err(cs, format!("<CoSimulation {name}=\"{value}\"> but the code implements {name}=\"{required}\""));
+            errors.at(cs, format!("<CoSimulation {name}=\"{value}\"> but the code implements {name}=\"{required}\""));
         }
     }
     let model_identifier = attr(cs, "modelIdentifier").unwrap_or_default();
     if elements(cs).next().is_some() {
-        err(
+        errors.at(
             cs,
             "<CoSimulation> must be empty (no SourceFiles: the FMU ships binaries)".into(),
         );
     }
+    model_identifier
+}
 
-    // --- units
+/// `<UnitDefinitions>`: each unit's display units by unit name.
+fn check_unit_definitions(
+    units_node: Node,
+    errors: &mut Errors,
+) -> HashMap<String, HashSet<String>> {
     let mut units: HashMap<String, HashSet<String>> = HashMap::new();
     for unit in elements(units_node) {
         if unit.tag_name().name() != "Unit" {
-            err(
+            errors.at(
                 unit,
                 format!(
                     "unexpected <{}> in <UnitDefinitions>",
@@ -273,97 +331,109 @@ fn check(text: &str) -> Result<ModelDescription, Vec<String>> {
             continue;
         }
         let Some(name) = unit.attribute("name") else {
-            err(unit, "<Unit> without name".into());
+            errors.at(unit, "<Unit> without name".into());
             continue;
         };
-        let mut display = HashSet::new();
-        let mut base_units = 0;
-        for child in elements(unit) {
-            match child.tag_name().name() {
-                "BaseUnit" => {
-                    base_units += 1;
-                    if !display.is_empty() {
-                        err(
-                            child,
-                            format!("unit {name:?}: <BaseUnit> must come before <DisplayUnit>"),
-                        );
-                    }
-                    for a in child.attributes() {
-                        if !BASE_UNIT_ATTRIBUTES.contains(&a.name()) {
-                            err(
-                                child,
-                                format!("unit {name:?}: unknown BaseUnit attribute {:?}", a.name()),
-                            );
-                        } else if a.name() == "factor" || a.name() == "offset" {
-                            if a.value().parse::<f64>().map_or(true, |v| !v.is_finite()) {
-                                err(
-                                    child,
-                                    format!("unit {name:?}: {} is not a number", a.name()),
-                                );
-                            }
-                        } else if a.value().parse::<i32>().is_err() {
-                            err(
-                                child,
-                                format!(
-                                    "unit {name:?}: exponent {}={:?} is not an integer",
-                                    a.name(),
-                                    a.value()
-                                ),
-                            );
-                        }
-                    }
-                }
-                "DisplayUnit" => {
-                    let Some(d) = child.attribute("name") else {
-                        err(child, format!("unit {name:?}: <DisplayUnit> without name"));
-                        continue;
-                    };
-                    if !display.insert(d.to_owned()) {
-                        err(
-                            child,
-                            format!("unit {name:?}: display unit {d:?} declared twice"),
-                        );
-                    }
-                    match child.attribute("factor").map(str::parse::<f64>) {
-                        Some(Ok(f)) if f.is_finite() && f != 0.0 => {}
-                        _ => err(
-                            child,
-                            format!(
-                                "unit {name:?}: display unit {d:?} needs a finite, non-zero factor"
-                            ),
-                        ),
-                    }
-                }
-                other => err(child, format!("unit {name:?}: unexpected <{other}>")),
-            }
-        }
-        if base_units != 1 {
-            err(
-                unit,
-                format!("unit {name:?} needs exactly one <BaseUnit> (found {base_units})"),
-            );
-        }
+        let display = check_unit(unit, name, errors);
         if units.insert(name.to_owned(), display).is_some() {
-            err(unit, format!("unit {name:?} defined twice"));
+            errors.at(unit, format!("unit {name:?} defined twice"));
         }
     }
+    units
+}
 
-    // --- log categories
+/// One `<Unit>`: exactly one `<BaseUnit>`, then its `<DisplayUnit>`s, whose names it returns.
+fn check_unit(unit: Node, name: &str, errors: &mut Errors) -> HashSet<String> {
+    let mut display = HashSet::new();
+    let mut base_units = 0;
+    for child in elements(unit) {
+        match child.tag_name().name() {
+            "BaseUnit" => {
+                base_units += 1;
+                if !display.is_empty() {
+                    errors.at(
+                        child,
+                        format!("unit {name:?}: <BaseUnit> must come before <DisplayUnit>"),
+                    );
+                }
+                check_base_unit(child, name, errors);
+            }
+            "DisplayUnit" => check_display_unit(child, name, &mut display, errors),
+            other => errors.at(child, format!("unit {name:?}: unexpected <{other}>")),
+        }
+    }
+    if base_units != 1 {
+        errors.at(
+            unit,
+            format!("unit {name:?} needs exactly one <BaseUnit> (found {base_units})"),
+        );
+    }
+    display
+}
+
+/// A `<BaseUnit>`: integer SI exponents, a numeric factor and offset.
+fn check_base_unit(base: Node, name: &str, errors: &mut Errors) {
+    for a in base.attributes() {
+        if !BASE_UNIT_ATTRIBUTES.contains(&a.name()) {
+            errors.at(
+                base,
+                format!("unit {name:?}: unknown BaseUnit attribute {:?}", a.name()),
+            );
+        } else if a.name() == "factor" || a.name() == "offset" {
+            if a.value().parse::<f64>().map_or(true, |v| !v.is_finite()) {
+                errors.at(base, format!("unit {name:?}: {} is not a number", a.name()));
+            }
+        } else if a.value().parse::<i32>().is_err() {
+            errors.at(
+                base,
+                format!(
+                    "unit {name:?}: exponent {}={:?} is not an integer",
+                    a.name(),
+                    a.value()
+                ),
+            );
+        }
+    }
+}
+
+/// A `<DisplayUnit>`: a name new to its unit (added to `display`) and a usable factor.
+fn check_display_unit(child: Node, name: &str, display: &mut HashSet<String>, errors: &mut Errors) {
+    let Some(d) = child.attribute("name") else {
+        errors.at(child, format!("unit {name:?}: <DisplayUnit> without name"));
+        return;
+    };
+    if !display.insert(d.to_owned()) {
+        errors.at(
+            child,
+            format!("unit {name:?}: display unit {d:?} declared twice"),
+        );
+    }
+    match child.attribute("factor").map(str::parse::<f64>) {
+        Some(Ok(f)) if f.is_finite() && f != 0.0 => {}
+        _ => errors.at(
+            child,
+            format!("unit {name:?}: display unit {d:?} needs a finite, non-zero factor"),
+        ),
+    }
+}
+
+/// `<LogCategories>`: exactly the categories the code logs to, each described once.
+fn check_log_categories(log_node: Node, errors: &mut Errors) -> Vec<String> {
     let mut log_categories = Vec::new();
     for cat in elements(log_node) {
         let name = cat.attribute("name").unwrap_or_default().to_owned();
         if cat.tag_name().name() != "Category" || name.is_empty() {
-            err(
+            errors.at(
                 cat,
                 "<LogCategories> holds <Category name=\"...\"> elements only".into(),
             );
             continue;
         }
         if cat.attribute("description").unwrap_or_default().is_empty() {
-            err(cat, format!("log category {name:?} needs a description"));
+            errors.at(cat, format!("log category {name:?} needs a description"));
         }
         if !names::LOG_CATEGORIES.contains(&name.as_str()) {
-            err(
+            errors.at(
                 cat,
                 format!(
                     "log category {name:?} is not one the code knows ({:?})",
@@ -372,331 +442,70 @@ fn check(text: &str) -> Result<ModelDescription, Vec<String>> {
             );
         }
         if log_categories.contains(&name) {
-            err(cat, format!("log category {name:?} declared twice"));
+            errors.at(cat, format!("log category {name:?} declared twice"));
         }
         log_categories.push(name);
     }
     for known in names::LOG_CATEGORIES {
         if !log_categories.iter().any(|c| c == known) {
-            err(
+            errors.at(
                 log_node,
                 format!("log category {known:?}, which the code uses, is not declared"),
             );
         }
     }
+    log_categories
+}
 
-    // --- default experiment
+/// `<DefaultExperiment>`: (startTime, stopTime, stepSize), an increasing interval and a
+/// positive step.
+fn check_default_experiment(experiment: Node, errors: &mut Errors) -> (f64, f64, f64) {
     let number = |node: Node, name: &str| node.attribute(name).and_then(|v| v.parse::<f64>().ok());
     let (start_time, stop_time, step_size) = (
         number(experiment, "startTime"),
         number(experiment, "stopTime"),
         number(experiment, "stepSize"),
     );
-    let (start_time, stop_time, step_size) = match (start_time, stop_time, step_size) {
+    match (start_time, stop_time, step_size) {
         (Some(a), Some(b), Some(h)) if a.is_finite() && b > a && h > 0.0 && h.is_finite() => {
             (a, b, h)
         }
         _ => {
-            err(
+            errors.at(
                 experiment,
                 "<DefaultExperiment> needs startTime < stopTime and stepSize > 0".into(),
             );
             (0.0, 1.0, 1.0)
         }
-    };
-
-    // --- variables
-    let mut variables = Vec::new();
-    let mut names_seen: HashMap<String, usize> = HashMap::new();
-    let mut vrs_seen: HashMap<(VarType, u32), String> = HashMap::new();
-    let mut const_names: HashMap<String, String> = HashMap::new();
-    for (i, sv) in elements(vars_node).enumerate() {
-        let index = i + 1;
-        if sv.tag_name().name() != "ScalarVariable" {
-            err(
-                sv,
-                format!("unexpected <{}> in <ModelVariables>", sv.tag_name().name()),
-            );
-            continue;
-        }
-        let name = sv.attribute("name").unwrap_or_default().to_owned();
-        let here = format!("variable {index} {name:?}");
-        if name.is_empty() {
-            err(sv, format!("{here}: no name"));
-        }
-        if names_seen.insert(name.clone(), index).is_some() {
-            err(sv, format!("{here}: the name is not unique"));
-        }
-        let description = sv.attribute("description").unwrap_or_default().to_owned();
-        if description.trim().is_empty() {
-            err(sv, format!("{here}: no description"));
-        }
-        let vr = match sv.attribute("valueReference").map(str::parse::<u32>) {
-            Some(Ok(vr)) => vr,
-            _ => {
-                err(
-                    sv,
-                    format!("{here}: valueReference missing or not an unsigned 32-bit integer"),
-                );
-                continue;
-            }
-        };
-        let causality = match sv.attribute("causality").unwrap_or("local") {
-            "input" => Causality::Input,
-            "output" => Causality::Output,
-            "parameter" => Causality::Parameter,
-            other => {
-                err(
-                    sv,
-                    format!(
-                        "{here}: causality {other:?} is not implemented (input, output, parameter)"
-                    ),
-                );
-                continue;
-            }
-        };
-        let variability = match sv.attribute("variability").unwrap_or("continuous") {
-            "fixed" => Variability::Fixed,
-            "tunable" => Variability::Tunable,
-            "continuous" => Variability::Continuous,
-            other => {
-                err(sv, format!("{here}: variability {other:?} is not implemented (fixed, tunable, continuous)"));
-                continue;
-            }
-        };
-        let initial = sv.attribute("initial");
-        let type_nodes: Vec<Node> = elements(sv).collect();
-        let [type_node] = type_nodes[..] else {
-            err(
-                sv,
-                format!("{here}: needs exactly one type element (Real, Integer, Boolean)"),
-            );
-            continue;
-        };
-        let ty = match type_node.tag_name().name() {
-            "Real" => VarType::Real,
-            "Integer" => VarType::Integer,
-            "Boolean" => VarType::Boolean,
-            other => {
-                err(
-                    type_node,
-                    format!("{here}: type <{other}> is not implemented"),
-                );
-                continue;
-            }
-        };
-
-        // the code's side
-        let known = names::KNOWN.iter().position(|k| k.name == name);
-        let Some(known) = known else {
-            err(
-                sv,
-                format!("{here}: the code does not know this name (src/fmi/names.rs)"),
-            );
-            continue;
-        };
-        let k: &Known = &names::KNOWN[known];
-        if (k.ty, k.causality, k.variability) != (ty, causality, variability) {
-            err(sv, format!(
-                "{here}: declared {} causality={:?} variability={:?} but the code implements {} causality={:?} variability={:?}",
-                ty.xml_name(), causality.xml_name(), variability.xml_name(),
-                k.ty.xml_name(), k.causality.xml_name(), k.variability.xml_name()));
-        }
-        if let Some(other) = vrs_seen.insert((ty, vr), name.clone()) {
-            err(
-                sv,
-                format!(
-                    "{here}: valueReference {vr} of type {} is also used by {other:?}",
-                    ty.xml_name()
-                ),
-            );
-        }
-        let const_name = format!("VR_{}", name.to_uppercase());
-        if let Some(other) = const_names.insert(const_name.clone(), name.clone()) {
-            err(
-                sv,
-                format!("{here}: generated const {const_name} collides with that of {other:?}"),
-            );
-        }
-
-        // causality / variability / initial (FMI 2.0 tables)
-        let initial_exact = match (causality, initial) {
-            (Causality::Input, None) => true,
-            (Causality::Input, Some(i)) => {
-                err(
-                    sv,
-                    format!("{here}: an input must not have initial (has {i:?})"),
-                );
-                true
-            }
-            (Causality::Parameter, None | Some("exact")) => true,
-            (Causality::Parameter, Some(i)) => {
-                err(
-                    sv,
-                    format!("{here}: a parameter must have initial=\"exact\" (has {i:?})"),
-                );
-                true
-            }
-            (Causality::Output, None | Some("calculated")) => false,
-            (Causality::Output, Some(i)) => {
-                err(sv, format!("{here}: outputs are calculated by the FMU: initial must be absent or \"calculated\" (has {i:?})"));
-                false
-            }
-        };
-        if causality == Causality::Output && variability != Variability::Continuous {
-            err(sv, format!("{here}: an output must be continuous"));
-        }
-        if causality == Causality::Input && variability != Variability::Continuous {
-            err(sv, format!("{here}: an input must be continuous"));
-        }
-        if ty != VarType::Real && variability == Variability::Continuous {
-            err(sv, format!("{here}: only Real variables can be continuous"));
-        }
-
-        // type attributes
-        let allowed: &[&str] = match ty {
-            VarType::Real => &[
-                "declaredType",
-                "quantity",
-                "unit",
-                "displayUnit",
-                "relativeQuantity",
-                "min",
-                "max",
-                "nominal",
-                "unbounded",
-                "start",
-                "derivative",
-                "reinit",
-            ],
-            VarType::Integer => &["declaredType", "quantity", "min", "max", "start"],
-            VarType::Boolean => &["declaredType", "start"],
-        };
-        for a in type_node.attributes() {
-            if !allowed.contains(&a.name()) {
-                err(
-                    type_node,
-                    format!(
-                        "{here}: attribute {:?} is not allowed on <{}>",
-                        a.name(),
-                        ty.xml_name()
-                    ),
-                );
-            }
-        }
-        for a in ["declaredType", "derivative", "reinit"] {
-            if type_node.attribute(a).is_some() {
-                err(
-                    type_node,
-                    format!("{here}: attribute {a:?} is not supported"),
-                );
-            }
-        }
-        let unit = type_node.attribute("unit").map(str::to_owned);
-        if ty == VarType::Real {
-            match &unit {
-                None => err(type_node, format!("{here}: a Real needs a unit")),
-                Some(u) => {
-                    match units.get(u) {
-                        None => err(
-                            type_node,
-                            format!("{here}: unit {u:?} is not in <UnitDefinitions>"),
-                        ),
-                        Some(display) => {
-                            if let Some(d) = type_node.attribute("displayUnit") {
-                                if !display.contains(d) {
-                                    err(type_node, format!("{here}: displayUnit {d:?} is not a <DisplayUnit> of {u:?}"));
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        let bound = |a: &str| -> Option<f64> {
-            type_node
-                .attribute(a)
-                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
-        };
-        let (min, max) = (bound("min"), bound("max"));
-        for (a, v) in [("min", min), ("max", max)] {
-            if v.is_some_and(|v| !v.is_finite()) {
-                err(type_node, format!("{here}: {a} is not a finite number"));
-            }
-        }
-        if let (Some(lo), Some(hi)) = (min, max) {
-            if lo > hi {
-                err(type_node, format!("{here}: min > max"));
-            }
-        }
-        let start = match type_node.attribute("start") {
-            None => None,
-            Some(s) => {
-                let parsed = match ty {
-                    VarType::Real => s
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|v| v.is_finite())
-                        .map(Start::Real),
-                    VarType::Integer => s.parse::<i32>().ok().map(Start::Integer),
-                    VarType::Boolean => match s {
-                        "true" | "1" => Some(Start::Boolean(true)),
-                        "false" | "0" => Some(Start::Boolean(false)),
-                        _ => None,
-                    },
-                };
-                if parsed.is_none() {
-                    err(
-                        type_node,
-                        format!(
-                            "{here}: start {s:?} is not a valid finite {}",
-                            ty.xml_name()
-                        ),
-                    );
-                }
-                parsed
-            }
-        };
-        match (causality, start) {
-            (Causality::Output, Some(_)) => err(
-                type_node,
-                format!("{here}: a calculated output must not have a start value"),
-            ),
-            (Causality::Input | Causality::Parameter, None) => {
-                err(type_node, format!("{here}: needs a start value"))
-            }
-            _ => {}
-        }
-        let as_f64 = |s: Start| match s {
-            Start::Real(v) => v,
-            Start::Integer(v) => v.into(),
-            Start::Boolean(b) => f64::from(u8::from(b)),
-        };
-        if let Some(s) = start {
-            let v = as_f64(s);
-            if min.is_some_and(|lo| v < lo) || max.is_some_and(|hi| v > hi) {
-                err(
-                    type_node,
-                    format!("{here}: start {v} is outside [min, max]"),
-                );
-            }
-        }
-        variables.push(Variable {
-            index,
-            name,
-            vr,
-            description,
-            known,
-            start,
-            unit,
-            min,
-            max,
-            initial_exact,
-        });
     }
+}
+
+/// What the variables declared so far use, to find the next one's duplicates.
+#[derive(Default)]
+struct Declared {
+    /// Names → 1-based index.
+    names: HashMap<String, usize>,
+    /// (type, value reference) → name.
+    value_references: HashMap<(VarType, u32), String>,
+    /// Generated `VR_…` const → name.
+    const_names: HashMap<String, String>,
+}
+
+/// `<ModelVariables>`: each `<ScalarVariable>` ([`check_variable`]), and every variable the
+/// code implements declared.
+fn check_variables(
+    vars_node: Node,
+    units: &HashMap<String, HashSet<String>>,
+    errors: &mut Errors,
+) -> Vec<Variable> {
+    let mut declared = Declared::default();
+    let variables = elements(vars_node)
+        .enumerate()
+        .filter_map(|(i, sv)| check_variable(sv, i + 1, units, &mut declared, errors))
+        .collect();
     for k in &names::KNOWN {
-        if !names_seen.contains_key(k.name) {
-            err(
+        if !declared.names.contains_key(k.name) {
+            errors.at(
                 vars_node,
                 format!(
                     "the code implements {:?} but <ModelVariables> does not declare it",
@@ -705,117 +514,416 @@ fn check(text: &str) -> Result<ModelDescription, Vec<String>> {
             );
         }
     }
+    variables
+}
 
-    // --- model structure
-    let causality_of = |pos: usize| names::KNOWN[variables[pos].known].causality;
-    let position_of_index: HashMap<usize, usize> = variables
-        .iter()
-        .enumerate()
-        .map(|(p, v)| (v.index, p))
-        .collect();
-    let parse_unknowns = |list: Option<Node>,
-                          what: &str,
-                          knowns: &dyn Fn(usize) -> bool,
-                          knowns_are: &str,
-                          errors: &mut Vec<String>|
-     -> Vec<Unknown> {
-        let mut err = |node: Node, msg: String| errors.push(format!("line {}: {msg}", line(node)));
-        let mut out = Vec::new();
-        let Some(list) = list else {
-            err(structure, format!("<ModelStructure><{what}> is missing"));
-            return out;
-        };
-        let mut previous = 0;
-        for u in elements(list) {
-            if u.tag_name().name() != "Unknown" {
-                err(
-                    u,
-                    format!("unexpected <{}> in <{what}>", u.tag_name().name()),
-                );
-                continue;
-            }
-            let index = u.attribute("index").and_then(|v| v.parse::<usize>().ok());
-            let Some(position) = index.and_then(|i| position_of_index.get(&i).copied()) else {
-                err(
-                    u,
-                    format!(
-                        "<{what}><Unknown index={:?}> is out of range 1..={}",
-                        u.attribute("index").unwrap_or(""),
-                        variables.len()
-                    ),
-                );
-                continue;
-            };
-            let index = variables[position].index;
-            if causality_of(position) != Causality::Output {
-                err(
-                    u,
-                    format!(
-                        "<{what}> index {index} ({:?}) is not an output",
-                        variables[position].name
-                    ),
-                );
-            }
-            if index <= previous {
-                err(u, format!("<{what}> must list each unknown once, in ascending index order (index {index})"));
-            }
-            previous = index;
-            let mut dependencies = Vec::new();
-            match u.attribute("dependencies") {
-                None => err(u, format!("<{what}> index {index}: give dependencies explicitly (absent means \"depends on everything\")")),
-                Some(deps) => {
-                    let mut last_dep = 0;
-                    for d in deps.split_whitespace() {
-                        let dep_position = d.parse::<usize>().ok().and_then(|i| position_of_index.get(&i).copied());
-                        let Some(dp) = dep_position else {
-                            err(u, format!("<{what}> index {index}: dependency {d:?} is out of range 1..={}", variables.len()));
-                            continue;
-                        };
-                        let di = variables[dp].index;
-                        if di <= last_dep {
-                            err(u, format!("<{what}> index {index}: dependencies must be ascending and unique"));
-                        }
-                        last_dep = di;
-                        if !knowns(dp) {
-                            err(u, format!("<{what}> index {index}: dependency {di} ({:?}) is not {knowns_are}", variables[dp].name));
-                        }
-                        dependencies.push(dp);
-                    }
-                }
-            }
-            if let Some(kinds) = u.attribute("dependenciesKind") {
-                let kinds: Vec<&str> = kinds.split_whitespace().collect();
-                if kinds.len() != dependencies.len() {
-                    err(u, format!("<{what}> index {index}: dependenciesKind and dependencies differ in length"));
-                }
-                for k in kinds {
-                    if !["dependent", "constant", "fixed", "tunable", "discrete"].contains(&k) {
-                        err(
-                            u,
-                            format!("<{what}> index {index}: unknown dependenciesKind {k:?}"),
-                        );
-                    }
-                }
-            }
-            out.push(Unknown {
-                position,
-                dependencies,
-            });
+/// One `<ScalarVariable>` (1-based `index`): its declaration, the code's side, the FMI 2.0
+/// tables of causality, variability and initial, and its type element. `None` when a problem
+/// leaves nothing further to check.
+fn check_variable(
+    sv: Node,
+    index: usize,
+    units: &HashMap<String, HashSet<String>>,
+    declared: &mut Declared,
+    errors: &mut Errors,
+) -> Option<Variable> {
+    if sv.tag_name().name() != "ScalarVariable" {
+        errors.at(
+            sv,
+            format!("unexpected <{}> in <ModelVariables>", sv.tag_name().name()),
+        );
+        return None;
+    }
+    let name = sv.attribute("name").unwrap_or_default().to_owned();
+    let here = format!("variable {index} {name:?}");
+    if name.is_empty() {
+        errors.at(sv, format!("{here}: no name"));
+    }
+    if declared.names.insert(name.clone(), index).is_some() {
+        errors.at(sv, format!("{here}: the name is not unique"));
+    }
+    let description = sv.attribute("description").unwrap_or_default().to_owned();
+    if description.trim().is_empty() {
+        errors.at(sv, format!("{here}: no description"));
+    }
+    let vr = match sv.attribute("valueReference").map(str::parse::<u32>) {
+        Some(Ok(vr)) => vr,
+        _ => {
+            errors.at(
+                sv,
+                format!("{here}: valueReference missing or not an unsigned 32-bit integer"),
+            );
+            return None;
         }
-        let listed: BTreeSet<usize> = out.iter().map(|u| u.position).collect();
-        for (p, v) in variables.iter().enumerate() {
-            if causality_of(p) == Causality::Output && !listed.contains(&p) {
-                err(
-                    list,
-                    format!(
-                        "output {:?} (index {}) is missing from <{what}>",
-                        v.name, v.index
-                    ),
-                );
-            }
-        }
-        out
     };
+    let causality = variable_causality(sv, &here, errors)?;
+    let variability = variable_variability(sv, &here, errors)?;
+    let (type_node, ty) = variable_type(sv, &here, errors)?;
+    let known = check_known(sv, &here, &name, (ty, causality, variability), errors)?;
+    check_unique(sv, &here, &name, (ty, vr), declared, errors);
+    let initial_exact = check_initial(sv, &here, causality, variability, ty, errors);
+    check_type_attributes(type_node, &here, ty, errors);
+    let unit = check_unit_reference(type_node, &here, ty, units, errors);
+    let (min, max) = check_bounds(type_node, &here, errors);
+    let start = check_start(type_node, &here, (ty, causality), (min, max), errors);
+    Some(Variable {
+        index,
+        name,
+        vr,
+        description,
+        known,
+        start,
+        unit,
+        min,
+        max,
+        initial_exact,
+    })
+}
+
+/// `causality`, of those implemented (input, output, parameter).
+fn variable_causality(sv: Node, here: &str, errors: &mut Errors) -> Option<Causality> {
+    match sv.attribute("causality").unwrap_or("local") {
+        "input" => Some(Causality::Input),
+        "output" => Some(Causality::Output),
+        "parameter" => Some(Causality::Parameter),
+        other => {
+            errors.at(
+                sv,
+                format!(
+                    "{here}: causality {other:?} is not implemented (input, output, parameter)"
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// `variability`, of those implemented (fixed, tunable, continuous).
+fn variable_variability(sv: Node, here: &str, errors: &mut Errors) -> Option<Variability> {
+    match sv.attribute("variability").unwrap_or("continuous") {
+        "fixed" => Some(Variability::Fixed),
+        "tunable" => Some(Variability::Tunable),
+        "continuous" => Some(Variability::Continuous),
+        other => {
+            errors.at(
+                sv,
+                format!(
+                    "{here}: variability {other:?} is not implemented (fixed, tunable, continuous)"
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// The one type element and its type (Real, Integer, Boolean).
+fn variable_type<'a, 'i>(
+    sv: Node<'a, 'i>,
+    here: &str,
+    errors: &mut Errors,
+) -> Option<(Node<'a, 'i>, VarType)> {
+    let type_nodes: Vec<Node> = elements(sv).collect();
+    let [type_node] = type_nodes[..] else {
+        errors.at(
+            sv,
+            format!("{here}: needs exactly one type element (Real, Integer, Boolean)"),
+        );
+        return None;
+    };
+    let ty = match type_node.tag_name().name() {
+        "Real" => VarType::Real,
+        "Integer" => VarType::Integer,
+        "Boolean" => VarType::Boolean,
+        other => {
+            errors.at(
+                type_node,
+                format!("{here}: type <{other}> is not implemented"),
+            );
+            return None;
+        }
+    };
+    Some((type_node, ty))
+}
+
+/// The code's side: the variable's position in `names::KNOWN`, declared as the code
+/// implements it.
+fn check_known(
+    sv: Node,
+    here: &str,
+    name: &str,
+    (ty, causality, variability): (VarType, Causality, Variability),
+    errors: &mut Errors,
+) -> Option<usize> {
+    let known = names::KNOWN.iter().position(|k| k.name == name);
+    let Some(known) = known else {
+        errors.at(
+            sv,
+            format!("{here}: the code does not know this name (src/fmi/names.rs)"),
+        );
+        return None;
+    };
+    let k: &Known = &names::KNOWN[known];
+    if (k.ty, k.causality, k.variability) != (ty, causality, variability) {
+        errors.at(sv, format!(
+            "{here}: declared {} causality={:?} variability={:?} but the code implements {} causality={:?} variability={:?}",
+            ty.xml_name(), causality.xml_name(), variability.xml_name(),
+            k.ty.xml_name(), k.causality.xml_name(), k.variability.xml_name()));
+    }
+    Some(known)
+}
+
+/// The value reference unique within its type, the generated const unique.
+fn check_unique(
+    sv: Node,
+    here: &str,
+    name: &str,
+    (ty, vr): (VarType, u32),
+    declared: &mut Declared,
+    errors: &mut Errors,
+) {
+    if let Some(other) = declared.value_references.insert((ty, vr), name.to_owned()) {
+        errors.at(
+            sv,
+            format!(
+                "{here}: valueReference {vr} of type {} is also used by {other:?}",
+                ty.xml_name()
+            ),
+        );
+    }
+    let const_name = format!("VR_{}", name.to_uppercase());
+    if let Some(other) = declared
+        .const_names
+        .insert(const_name.clone(), name.to_owned())
+    {
+        errors.at(
+            sv,
+            format!("{here}: generated const {const_name} collides with that of {other:?}"),
+        );
+    }
+}
+
+/// causality / variability / initial (FMI 2.0 tables); whether the variable is a known of
+/// Initialization Mode (initial = "exact").
+fn check_initial(
+    sv: Node,
+    here: &str,
+    causality: Causality,
+    variability: Variability,
+    ty: VarType,
+    errors: &mut Errors,
+) -> bool {
+    let initial_exact = match (causality, sv.attribute("initial")) {
+        (Causality::Input, None) => true,
+        (Causality::Input, Some(i)) => {
+            errors.at(
+                sv,
+                format!("{here}: an input must not have initial (has {i:?})"),
+            );
+            true
+        }
+        (Causality::Parameter, None | Some("exact")) => true,
+        (Causality::Parameter, Some(i)) => {
+            errors.at(
+                sv,
+                format!("{here}: a parameter must have initial=\"exact\" (has {i:?})"),
+            );
+            true
+        }
+        (Causality::Output, None | Some("calculated")) => false,
+        (Causality::Output, Some(i)) => {
+            errors.at(sv, format!("{here}: outputs are calculated by the FMU: initial must be absent or \"calculated\" (has {i:?})"));
+            false
+        }
+    };
+    if causality == Causality::Output && variability != Variability::Continuous {
+        errors.at(sv, format!("{here}: an output must be continuous"));
+    }
+    if causality == Causality::Input && variability != Variability::Continuous {
+        errors.at(sv, format!("{here}: an input must be continuous"));
+    }
+    if ty != VarType::Real && variability == Variability::Continuous {
+        errors.at(sv, format!("{here}: only Real variables can be continuous"));
+    }
+    initial_exact
+}
+
+/// The type element's attributes: those of its type in FMI 2.0, without the unsupported ones.
+fn check_type_attributes(type_node: Node, here: &str, ty: VarType, errors: &mut Errors) {
+    let allowed: &[&str] = match ty {
+        VarType::Real => &[
+            "declaredType",
+            "quantity",
+            "unit",
+            "displayUnit",
+            "relativeQuantity",
+            "min",
+            "max",
+            "nominal",
+            "unbounded",
+            "start",
+            "derivative",
+            "reinit",
+        ],
+        VarType::Integer => &["declaredType", "quantity", "min", "max", "start"],
+        VarType::Boolean => &["declaredType", "start"],
+    };
+    for a in type_node.attributes() {
+        if !allowed.contains(&a.name()) {
+            errors.at(
+                type_node,
+                format!(
+                    "{here}: attribute {:?} is not allowed on <{}>",
+                    a.name(),
+                    ty.xml_name()
+                ),
+            );
+        }
+    }
+    for a in ["declaredType", "derivative", "reinit"] {
+        if type_node.attribute(a).is_some() {
+            errors.at(
+                type_node,
+                format!("{here}: attribute {a:?} is not supported"),
+            );
+        }
+    }
+}
+
+/// A Real's unit, defined in `<UnitDefinitions>`, and its displayUnit one of the unit's.
+fn check_unit_reference(
+    type_node: Node,
+    here: &str,
+    ty: VarType,
+    units: &HashMap<String, HashSet<String>>,
+    errors: &mut Errors,
+) -> Option<String> {
+    let unit = type_node.attribute("unit").map(str::to_owned);
+    if ty == VarType::Real {
+        match &unit {
+            None => errors.at(type_node, format!("{here}: a Real needs a unit")),
+            Some(u) => match units.get(u) {
+                None => errors.at(
+                    type_node,
+                    format!("{here}: unit {u:?} is not in <UnitDefinitions>"),
+                ),
+                Some(display) => {
+                    if let Some(d) = type_node.attribute("displayUnit") {
+                        if !display.contains(d) {
+                            errors.at(
+                                type_node,
+                                format!(
+                                    "{here}: displayUnit {d:?} is not a <DisplayUnit> of {u:?}"
+                                ),
+                            );
+                        }
+                    }
+                }
+            },
+        }
+    }
+    unit
+}
+
+/// (min, max): finite, min ≤ max.
+fn check_bounds(type_node: Node, here: &str, errors: &mut Errors) -> (Option<f64>, Option<f64>) {
+    let bound = |a: &str| -> Option<f64> {
+        type_node
+            .attribute(a)
+            .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+    };
+    let (min, max) = (bound("min"), bound("max"));
+    for (a, v) in [("min", min), ("max", max)] {
+        if v.is_some_and(|v| !v.is_finite()) {
+            errors.at(type_node, format!("{here}: {a} is not a finite number"));
+        }
+    }
+    if let (Some(lo), Some(hi)) = (min, max) {
+        if lo > hi {
+            errors.at(type_node, format!("{here}: min > max"));
+        }
+    }
+    (min, max)
+}
+
+/// The start value: a valid finite value of the type, present exactly for inputs and
+/// parameters, within [min, max].
+fn check_start(
+    type_node: Node,
+    here: &str,
+    (ty, causality): (VarType, Causality),
+    (min, max): (Option<f64>, Option<f64>),
+    errors: &mut Errors,
+) -> Option<Start> {
+    let start = type_node
+        .attribute("start")
+        .and_then(|s| parse_start(type_node, here, ty, s, errors));
+    match (causality, start) {
+        (Causality::Output, Some(_)) => errors.at(
+            type_node,
+            format!("{here}: a calculated output must not have a start value"),
+        ),
+        (Causality::Input | Causality::Parameter, None) => {
+            errors.at(type_node, format!("{here}: needs a start value"))
+        }
+        _ => {}
+    }
+    let as_f64 = |s: Start| match s {
+        Start::Real(v) => v,
+        Start::Integer(v) => v.into(),
+        Start::Boolean(b) => f64::from(u8::from(b)),
+    };
+    if let Some(s) = start {
+        let v = as_f64(s);
+        if min.is_some_and(|lo| v < lo) || max.is_some_and(|hi| v > hi) {
+            errors.at(
+                type_node,
+                format!("{here}: start {v} is outside [min, max]"),
+            );
+        }
+    }
+    start
+}
+
+/// The start attribute `s` as a finite value of type `ty`.
+fn parse_start(
+    type_node: Node,
+    here: &str,
+    ty: VarType,
+    s: &str,
+    errors: &mut Errors,
+) -> Option<Start> {
+    let parsed = match ty {
+        VarType::Real => s
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .map(Start::Real),
+        VarType::Integer => s.parse::<i32>().ok().map(Start::Integer),
+        VarType::Boolean => match s {
+            "true" | "1" => Some(Start::Boolean(true)),
+            "false" | "0" => Some(Start::Boolean(false)),
+            _ => None,
+        },
+    };
+    if parsed.is_none() {
+        errors.at(
+            type_node,
+            format!(
+                "{here}: start {s:?} is not a valid finite {}",
+                ty.xml_name()
+            ),
+        );
+    }
+    parsed
+}
+
+/// `<ModelStructure>`: its children in order, no `<Derivatives>`, and (outputs, initial
+/// unknowns), each list checked by [`Structure::unknowns`].
+fn check_model_structure(
+    structure: Node,
+    variables: &[Variable],
+    errors: &mut Errors,
+) -> (Vec<Unknown>, Vec<Unknown>) {
     let mut structure_children = BTreeMap::new();
     let mut last = None;
     for child in elements(structure) {
@@ -826,50 +934,199 @@ fn check(text: &str) -> Result<ModelDescription, Vec<String>> {
                 last = Some(p);
                 structure_children.insert(name, child);
             }
-            _ => errors.push(format!("line {}: <{name}> is unexpected or out of order in <ModelStructure> (Outputs, Derivatives, InitialUnknowns)", line(child))),
+            _ => errors.at(child, format!("<{name}> is unexpected or out of order in <ModelStructure> (Outputs, Derivatives, InitialUnknowns)")),
         }
     }
     if let Some(d) = structure_children.get("Derivatives") {
-        errors.push(format!(
-            "line {}: <Derivatives> must be empty: the FMU exposes no continuous states",
-            line(*d)
-        ));
+        errors.at(
+            *d,
+            "<Derivatives> must be empty: the FMU exposes no continuous states".into(),
+        );
     }
-    let is_input = |p: usize| causality_of(p) == Causality::Input;
-    let outputs = parse_unknowns(
+    let s = Structure {
+        node: structure,
+        variables,
+        position_of_index: variables
+            .iter()
+            .enumerate()
+            .map(|(p, v)| (v.index, p))
+            .collect(),
+    };
+    let inputs = Knowns {
+        contains: &|p| s.causality_of(p) == Causality::Input,
+        are: "an input",
+    };
+    let outputs = s.unknowns(
         structure_children.get("Outputs").copied(),
         "Outputs",
-        &is_input,
-        "an input",
-        &mut errors,
+        &inputs,
+        errors,
     );
     // FMI 2.0 §2.2.8: the knowns of Initialization Mode are the inputs and the variables with
     // initial = "exact" (here: the parameters).
-    let is_initial_known = |p: usize| variables[p].initial_exact;
-    let initial_unknowns = parse_unknowns(
+    let initial_knowns = Knowns {
+        contains: &|p| variables[p].initial_exact,
+        are: "a known of Initialization Mode (an input or a variable with initial=\"exact\")",
+    };
+    let initial_unknowns = s.unknowns(
         structure_children.get("InitialUnknowns").copied(),
         "InitialUnknowns",
-        &is_initial_known,
-        "a known of Initialization Mode (an input or a variable with initial=\"exact\")",
-        &mut errors,
+        &initial_knowns,
+        errors,
     );
+    (outputs, initial_unknowns)
+}
 
-    if errors.is_empty() {
-        Ok(ModelDescription {
-            guid,
-            model_name,
-            model_identifier,
-            generation_tool,
-            start_time,
-            stop_time,
-            step_size,
-            log_categories,
-            variables,
-            outputs,
-            initial_unknowns,
+/// What the unknowns of a list may depend on: the variables at the positions it contains,
+/// described as `are` in messages.
+struct Knowns<'k> {
+    contains: &'k dyn Fn(usize) -> bool,
+    are: &'k str,
+}
+
+/// The checked variables, for the lists of `<ModelStructure>`.
+struct Structure<'v, 'a, 'i> {
+    /// `<ModelStructure>`.
+    node: Node<'a, 'i>,
+    variables: &'v [Variable],
+    /// 1-based ScalarVariable index → position in `variables`.
+    position_of_index: HashMap<usize, usize>,
+}
+
+impl Structure<'_, '_, '_> {
+    fn causality_of(&self, pos: usize) -> Causality {
+        names::KNOWN[self.variables[pos].known].causality
+    }
+
+    /// One list of unknowns (`what`): each an output, once, in ascending index order, with
+    /// explicit dependencies on `knowns`; every output listed.
+    fn unknowns(
+        &self,
+        list: Option<Node>,
+        what: &str,
+        knowns: &Knowns,
+        errors: &mut Errors,
+    ) -> Vec<Unknown> {
+        let Some(list) = list else {
+            errors.at(self.node, format!("<ModelStructure><{what}> is missing"));
+            return Vec::new();
+        };
+        let mut previous = 0;
+        let out: Vec<Unknown> = elements(list)
+            .filter_map(|u| self.unknown(u, what, &mut previous, knowns, errors))
+            .collect();
+        let listed: BTreeSet<usize> = out.iter().map(|u| u.position).collect();
+        for (p, v) in self.variables.iter().enumerate() {
+            if self.causality_of(p) == Causality::Output && !listed.contains(&p) {
+                errors.at(
+                    list,
+                    format!(
+                        "output {:?} (index {}) is missing from <{what}>",
+                        v.name, v.index
+                    ),
+                );
+            }
+        }
+        out
+    }
+
+    /// One `<Unknown>` of the list `what`, after the one of index `previous`.
+    fn unknown(
+        &self,
+        u: Node,
+        what: &str,
+        previous: &mut usize,
+        knowns: &Knowns,
+        errors: &mut Errors,
+    ) -> Option<Unknown> {
+        if u.tag_name().name() != "Unknown" {
+            errors.at(
+                u,
+                format!("unexpected <{}> in <{what}>", u.tag_name().name()),
+            );
+            return None;
+        }
+        let index = u.attribute("index").and_then(|v| v.parse::<usize>().ok());
+        let Some(position) = index.and_then(|i| self.position_of_index.get(&i).copied()) else {
+            errors.at(
+                u,
+                format!(
+                    "<{what}><Unknown index={:?}> is out of range 1..={}",
+                    u.attribute("index").unwrap_or(""),
+                    self.variables.len()
+                ),
+            );
+            return None;
+        };
+        let index = self.variables[position].index;
+        if self.causality_of(position) != Causality::Output {
+            errors.at(
+                u,
+                format!(
+                    "<{what}> index {index} ({:?}) is not an output",
+                    self.variables[position].name
+                ),
+            );
+        }
+        if index <= *previous {
+            errors.at(u, format!("<{what}> must list each unknown once, in ascending index order (index {index})"));
+        }
+        *previous = index;
+        Some(Unknown {
+            position,
+            dependencies: self.dependencies(u, what, index, knowns, errors),
         })
-    } else {
-        Err(errors)
+    }
+
+    /// The dependencies of the unknown `u` (ScalarVariable `index`): explicit, ascending,
+    /// unique, each one of the knowns; dependenciesKind, if given, as long and of FMI 2.0's
+    /// kinds. Positions in `variables`.
+    fn dependencies(
+        &self,
+        u: Node,
+        what: &str,
+        index: usize,
+        knowns: &Knowns,
+        errors: &mut Errors,
+    ) -> Vec<usize> {
+        let mut dependencies = Vec::new();
+        match u.attribute("dependencies") {
+            None => errors.at(u, format!("<{what}> index {index}: give dependencies explicitly (absent means \"depends on everything\")")),
+            Some(deps) => {
+                let mut last_dep = 0;
+                for d in deps.split_whitespace() {
+                    let dep_position = d.parse::<usize>().ok().and_then(|i| self.position_of_index.get(&i).copied());
+                    let Some(dp) = dep_position else {
+                        errors.at(u, format!("<{what}> index {index}: dependency {d:?} is out of range 1..={}", self.variables.len()));
+                        continue;
+                    };
+                    let di = self.variables[dp].index;
+                    if di <= last_dep {
+                        errors.at(u, format!("<{what}> index {index}: dependencies must be ascending and unique"));
+                    }
+                    last_dep = di;
+                    if !(knowns.contains)(dp) {
+                        errors.at(u, format!("<{what}> index {index}: dependency {di} ({:?}) is not {}", self.variables[dp].name, knowns.are));
+                    }
+                    dependencies.push(dp);
+                }
+            }
+        }
+        if let Some(kinds) = u.attribute("dependenciesKind") {
+            let kinds: Vec<&str> = kinds.split_whitespace().collect();
+            if kinds.len() != dependencies.len() {
+                errors.at(u, format!("<{what}> index {index}: dependenciesKind and dependencies differ in length"));
+            }
+            for k in kinds {
+                if !["dependent", "constant", "fixed", "tunable", "discrete"].contains(&k) {
+                    errors.at(
+                        u,
+                        format!("<{what}> index {index}: unknown dependenciesKind {k:?}"),
+                    );
+                }
+            }
+        }
+        dependencies
     }
 }
 
