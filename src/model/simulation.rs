@@ -1047,6 +1047,13 @@ impl Simulation {
         if duration <= 0.0 {
             return Ok(());
         }
+        self.advance_segment(tau_a, duration)
+    }
+
+    /// [`Simulation::advance`] over a segment of `duration` > 0 from τa. A function of its own
+    /// so that an empty segment (one in every step at the default sample period) returns
+    /// before this large function's prologue, whatever the register allocation of its body.
+    fn advance_segment(&mut self, tau_a: f64, duration: f64) -> Result<(), SimulationError> {
         let start = self.inputs_at(tau_a);
         let p = &self.config.plant;
         let ramp = VoltageRamp {
