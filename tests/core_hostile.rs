@@ -214,17 +214,18 @@ fn constant_voltage_voltage_steps_and_sign_flips() {
 
 /// Identification from a measured force (identifier_source = 2) with 2 % sensor noise, 0.5 %
 /// outliers (±10× the force), short spikes and 1 % dropouts (NaN: skipped, not fed into P).
-/// The fit against the clean force must stay close to the clean identification.
-#[test]
-fn measured_force_with_noise_outliers_spikes_and_dropouts() {
-    let (_, clean_rows) = run(Config::default(), 36.0, |_, t| paper_exp1::inputs(t));
+/// The fit against the clean force must stay close to the clean identification. Returns the
+/// NRMSE of F̂ against the clean plant force over 6-36 s.
+fn hostile_measured_force(config: Config, seed: u64) -> f64 {
+    let what = config.identifier_model.name();
+    let (_, clean_rows) = run(config, 36.0, |_, t| paper_exp1::inputs(t));
     let rms = (clean_rows
         .iter()
         .map(|r| r.outputs.f * r.outputs.f)
         .sum::<f64>()
         / clean_rows.len() as f64)
         .sqrt();
-    let mut rng = Random(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Random(seed);
     let mut dropouts = 0;
     let measured: Vec<f64> = clean_rows
         .iter()
@@ -244,14 +245,14 @@ fn measured_force_with_noise_outliers_spikes_and_dropouts() {
             }
         })
         .collect();
-    let mut config = Config::default();
-    config.identifier.source = ForceSource::Measured;
-    let (sim, rows) = run(config, 36.0, |k, t| Inputs {
+    let mut measured_config = config;
+    measured_config.identifier.source = ForceSource::Measured;
+    let (sim, rows) = run(measured_config, 36.0, |k, t| Inputs {
         f_measured: measured[k],
         ..paper_exp1::inputs(t)
     });
-    assert_healthy(&sim, "hostile measured force");
-    assert_eq!(sim.identifier().skipped_samples, dropouts);
+    assert_healthy(&sim, &format!("hostile measured force, {what}"));
+    assert_eq!(sim.sample_counts().1, dropouts, "{what}");
     // Error of F̂ against the clean plant force over 6-36 s.
     let (mut e, mut n) = (0.0, 0.0);
     for (r, c) in rows.iter().zip(&clean_rows).skip(6000) {
@@ -259,8 +260,20 @@ fn measured_force_with_noise_outliers_spikes_and_dropouts() {
         n += (c.outputs.f_hat + c.outputs.f_error).powi(2);
     }
     let nrmse_clean = (e / n).sqrt();
-    println!("hostile measured force: NRMSE against the clean force {nrmse_clean:.4}, {dropouts} dropouts");
-    assert!(nrmse_clean < 0.15, "{nrmse_clean}");
+    println!("hostile measured force, {what}: NRMSE against the clean force {nrmse_clean:.4}, {dropouts} dropouts");
+    nrmse_clean
+}
+
+#[test]
+fn measured_force_with_noise_outliers_spikes_and_dropouts() {
+    let nrmse = hostile_measured_force(Config::default(), 0x9e37_79b9_7f4a_7c15);
+    assert!(nrmse < 0.15, "{nrmse}");
+}
+
+#[test]
+fn bank_with_a_hostile_measured_force() {
+    let nrmse = hostile_measured_force(bank(), 0x1234_5678_9abc_def1);
+    assert!(nrmse < 0.15, "{nrmse}");
 }
 
 /// Regression (found by the call-sequence fuzzer): with a tiny covariance_trace_max (5e-324
@@ -323,51 +336,4 @@ fn bank_recovers_at_once_after_20_s_without_excitation() {
             b[k]
         );
     }
-}
-
-/// The bank from a hostile measured force: noise, outliers, spikes and dropouts (as above).
-#[test]
-fn bank_with_a_hostile_measured_force() {
-    let (_, clean_rows) = run(bank(), 36.0, |_, t| paper_exp1::inputs(t));
-    let rms = (clean_rows
-        .iter()
-        .map(|r| r.outputs.f * r.outputs.f)
-        .sum::<f64>()
-        / clean_rows.len() as f64)
-        .sqrt();
-    let mut rng = Random(0x1234_5678_9abc_def1);
-    let mut dropouts = 0;
-    let measured: Vec<f64> = clean_rows
-        .iter()
-        .enumerate()
-        .map(|(k, r)| {
-            let u = rng.next();
-            if u < 0.01 {
-                dropouts += 1;
-                f64::NAN
-            } else if u < 0.015 {
-                r.outputs.f + 10.0 * rms * if rng.next() < 0.5 { -1.0 } else { 1.0 }
-            } else if k % 5000 < 3 {
-                r.outputs.f + 5.0 * rms
-            } else {
-                r.outputs.f + 0.02 * rms * rng.normal()
-            }
-        })
-        .collect();
-    let mut config = bank();
-    config.identifier.source = ForceSource::Measured;
-    let (sim, rows) = run(config, 36.0, |k, t| Inputs {
-        f_measured: measured[k],
-        ..paper_exp1::inputs(t)
-    });
-    assert_healthy(&sim, "bank, hostile measured force");
-    assert_eq!(sim.sample_counts().1, dropouts);
-    let (mut e, mut n) = (0.0, 0.0);
-    for (r, c) in rows.iter().zip(&clean_rows).skip(6000) {
-        e += (r.outputs.f_hat - c.outputs.f_hat - c.outputs.f_error).powi(2);
-        n += (c.outputs.f_hat + c.outputs.f_error).powi(2);
-    }
-    let nrmse_clean = (e / n).sqrt();
-    println!("bank, hostile measured force: NRMSE against the clean force {nrmse_clean:.4}");
-    assert!(nrmse_clean < 0.15, "{nrmse_clean}");
 }
