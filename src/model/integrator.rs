@@ -6,7 +6,7 @@
 //! §II.5) with FSAL, the local-extrapolation error estimate and Hairer's PI step-size
 //! controller (DOPRI5's `beta = 0.04`), which keeps the step near the stability boundary
 //! without the accept/reject oscillation a plain controller shows on this stiff plant. The
-//! adaptive loop itself is [`super::step_control`]'s, shared with the Rosenbrock method.
+//! adaptive loop itself is `step_control`'s (src/model/step_control.rs), shared with the Rosenbrock method.
 //! Everything lives on the stack: `[f64; N]` states, no allocation, no dynamic dispatch.
 
 use super::step_control::{ErrorNorm, StepControl, Stepper, Trial};

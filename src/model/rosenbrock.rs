@@ -13,7 +13,7 @@
 //! Formulation (Hairer & Wanner, *Solving ODEs II*, §IV.7, transformed variables):
 //! `G = I/(γ·h) − J`, `G·g_i = f(τ + α_i·h, y + Σ a_ij·g_j) + Σ (c_ij/h)·g_j + h·γ_i·∂f/∂τ`,
 //! `y⁺ = y + Σ b_i·g_i`, error estimate `Σ e_i·g_i`. The adaptive loop around the step is
-//! [`super::step_control`]'s, shared with Dormand-Prince.
+//! `step_control`'s (src/model/step_control.rs), shared with Dormand-Prince.
 
 use super::integrator::{IntegrationError, IntegratorStats, OdeSystem};
 use super::step_control::{ErrorNorm, StepControl, Stepper, Trial};
