@@ -442,7 +442,7 @@ fn output_of(sim: &Simulation, v: OutputVar) -> f64 {
 #[inline(never)]
 fn derived_output_of(sim: &Simulation, v: OutputVar) -> f64 {
     match v {
-        OutputVar::BankTheta(i) => sim.bank_theta().map_or(0.0, |theta| theta[i]),
+        OutputVar::BankTheta(i) => sim.bank_theta_term(i),
         OutputVar::YieldForce => sim.recovered_sliding().yield_force,
         OutputVar::PostYieldDamping => sim.recovered_sliding().post_yield_damping,
         OutputVar::StiffnessHat => sim.recovered_sliding().stiffness,
@@ -1089,20 +1089,9 @@ impl Instance {
                 "communicationStepSize = {h} must be finite and > 0"
             )));
         }
+        // The communication point is checked against the FMU's time by the core
+        // (Simulation::step_from: within 1e-9·max(1, |t|) and h/2).
         let time = self.data.time();
-        // 1e-9·max(1, |t|), at most h/2; plain comparisons (t is checked for NaN below, h is
-        // finite and > 0).
-        let scale = if t.abs() > 1.0 { t.abs() } else { 1.0 };
-        let tolerance = if 1e-9 * scale < 0.5 * h {
-            1e-9 * scale
-        } else {
-            0.5 * h
-        };
-        if !t.is_finite() || (t - time).abs() > tolerance {
-            return Err(Failure::rejected(format!(
-                "currentCommunicationPoint = {t} is not the FMU's time {time} (steps must follow each other; to go back, use fmi2SetFMUstate)"
-            )));
-        }
         if let Some(stop) = self.data.stop_time {
             if time + h > stop + 1e-9 * stop.abs().max(1.0) {
                 return Err(Failure::rejected(format!(

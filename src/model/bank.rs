@@ -165,19 +165,19 @@ impl BankSettings {
     /// s_i of docs/model.md §7: the product of the references of each term's factors, with
     /// z_ref,j = 1/κ_j. The physical θ_i = θs_i·F_ref/s_i.
     pub fn scales(&self) -> [f64; TERMS] {
-        use reference::{V, XDOT};
-        let mut s = [0.0; TERMS];
-        for (j, &rate) in self.rates.iter().enumerate() {
-            let z_ref = 1.0 / rate;
-            s[4 * j..4 * j + 4].copy_from_slice(&[
-                z_ref,
-                z_ref * V,
-                XDOT * z_ref,
-                XDOT * V * z_ref,
-            ]);
+        std::array::from_fn(|i| self.scale(i))
+    }
+
+    /// s_i of one term (see [`BankSettings::scales`]).
+    #[inline]
+    pub fn scale(&self, i: usize) -> f64 {
+        use reference::{V, X, XDOT};
+        if i < TERM_XDOT {
+            let z_ref = 1.0 / self.rates[i / 4];
+            [z_ref, z_ref * V, XDOT * z_ref, XDOT * V * z_ref][i % 4]
+        } else {
+            [XDOT, XDOT * V, X, 1.0][i - TERM_XDOT]
         }
-        s[TERM_XDOT..].copy_from_slice(&[XDOT, XDOT * V, reference::X, 1.0]);
-        s
     }
 }
 
@@ -398,8 +398,13 @@ impl BankIdentifier {
     /// θ̂ in physical units, θ_i = θs_i·F_ref/s_i, in the order of docs/model.md §7
     /// (FMU `bank_theta_1..20`).
     pub fn theta(&self, settings: &BankSettings) -> [f64; TERMS] {
-        let s = settings.scales();
-        std::array::from_fn(|i| self.theta_scaled[i] * reference::F / s[i])
+        std::array::from_fn(|i| self.theta_term(settings, i))
+    }
+
+    /// Term `i` of [`BankIdentifier::theta`] alone (an FMU output read on its own).
+    #[inline]
+    pub fn theta_term(&self, settings: &BankSettings, i: usize) -> f64 {
+        self.theta_scaled[i] * reference::F / settings.scale(i)
     }
 
     /// The recovered quantities of docs/model.md §7 at the voltage v, straight from θs: an

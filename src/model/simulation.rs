@@ -701,6 +701,16 @@ impl Simulation {
         })
     }
 
+    /// Term `i` of [`Simulation::bank_theta`] alone (0 with the paper's identifier).
+    #[inline]
+    pub fn bank_theta_term(&self, i: usize) -> f64 {
+        match &self.bank {
+            None => 0.0,
+            Some(bank) if bank.samples == 0 => self.config.bank.theta_start[i],
+            Some(bank) => bank.theta_term(&self.config.bank, i),
+        }
+    }
+
     /// The voltage of the latest identifier sample (non-negative), `None` before the first.
     pub fn sample_voltage(&self) -> Option<f64> {
         self.run.sample_voltage
