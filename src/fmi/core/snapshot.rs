@@ -524,4 +524,71 @@ mod earlier_releases {
             assert_eq!(data, expected, "{file}");
         }
     }
+    /// `running()` with the observer bank (identifier_model = 2) and a measured force.
+    fn running_bank() -> ModelData {
+        let mut inst = Instance::new(Api::Fmi2, Logger::silent());
+        let p = crate::model::Preset::Spencer1997.parameters();
+        for n in crate::model::PlantParameters::NAMES {
+            inst.set_real(&[vr(n)], &[p.get(n).unwrap()]).unwrap();
+        }
+        inst.set_integer(&[vr("identifier_model")], &[2]).unwrap();
+        inst.set_real(&[vr("bank_P0")], &[50.0]).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        let io = [vr("x"), vr("xdot"), vr("v")];
+        let inputs = crate::model::scenario::paper_exp1::inputs;
+        let i = inputs(0.0);
+        inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
+        inst.exit_initialization_mode().unwrap();
+        for k in 0..500 {
+            let t = k as f64 * 1e-3;
+            let i = inputs(t);
+            inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
+            inst.do_step(t, 1e-3).unwrap();
+        }
+        inst.data().clone()
+    }
+
+    /// The release of 2026-12-22 (FMI 2.0 format 2 and FMI 3.0 format 1, before the Bouc-Wen
+    /// bank of docs/model.md §8) wrote these fixtures from the runs rebuilt here; the current
+    /// code must decode each into exactly the data the same calls give now. With
+    /// `MRDAMPER_BLESS=1` a missing fixture is written (only ever by the release whose format
+    /// it is).
+    #[test]
+    fn states_of_the_release_before_the_bouc_wen_bank_decode_to_the_same_data() {
+        for (file, api, version, expected) in [
+            (
+                "fmu_state_v2_instantiated.bin",
+                Api::Fmi2,
+                2,
+                instantiated(),
+            ),
+            ("fmu_state_v2_running.bin", Api::Fmi2, 2, running()),
+            (
+                "fmu_state_v2_running_bank.bin",
+                Api::Fmi2,
+                2,
+                running_bank(),
+            ),
+            (
+                "fmu_state_fmi3_v1_running_bank.bin",
+                Api::Fmi3,
+                1,
+                running_bank(),
+            ),
+        ] {
+            let path = format!("{}/tests/fixtures/{file}", env!("CARGO_MANIFEST_DIR"));
+            if std::env::var_os("MRDAMPER_BLESS").is_some() && !std::path::Path::new(&path).exists()
+            {
+                std::fs::write(&path, serialize(&expected, api).unwrap()).unwrap();
+            }
+            let blob = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+            assert_eq!(
+                u32::from_le_bytes(blob[8..12].try_into().unwrap()),
+                version,
+                "{file}"
+            );
+            let data = deserialize(&blob, api).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!(data, expected, "{file}");
+        }
+    }
 }
