@@ -687,17 +687,18 @@ fn variable_causality(sv: Node, here: &str, errors: &mut Errors) -> Option<Causa
     }
 }
 
-/// `variability`, of those implemented (fixed, tunable, continuous).
+/// `variability`, of those implemented (fixed, tunable, continuous, discrete).
 fn variable_variability(sv: Node, here: &str, errors: &mut Errors) -> Option<Variability> {
     match sv.attribute("variability").unwrap_or("continuous") {
         "fixed" => Some(Variability::Fixed),
         "tunable" => Some(Variability::Tunable),
         "continuous" => Some(Variability::Continuous),
+        "discrete" => Some(Variability::Discrete),
         other => {
             errors.at(
                 sv,
                 format!(
-                    "{here}: variability {other:?} is not implemented (fixed, tunable, continuous)"
+                    "{here}: variability {other:?} is not implemented (fixed, tunable, continuous, discrete)"
                 ),
             );
             None
@@ -824,8 +825,24 @@ fn check_initial(
             false
         }
     };
-    if causality == Causality::Output && variability != Variability::Continuous {
-        errors.at(sv, format!("{here}: an output must be continuous"));
+    // Real outputs are continuous, the others (an Integer) discrete.
+    let output_variability = if ty == VarType::Real {
+        Variability::Continuous
+    } else {
+        Variability::Discrete
+    };
+    if causality == Causality::Output && variability != output_variability {
+        errors.at(
+            sv,
+            format!(
+                "{here}: a {} output must be {}",
+                ty.xml_name(),
+                output_variability.xml_name()
+            ),
+        );
+    }
+    if causality == Causality::Parameter && variability == Variability::Discrete {
+        errors.at(sv, format!("{here}: a parameter must be fixed or tunable"));
     }
     if causality == Causality::Input && variability != Variability::Continuous {
         errors.at(sv, format!("{here}: an input must be continuous"));

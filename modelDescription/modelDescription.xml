@@ -6,9 +6,10 @@
   docs/interface.md, generated from this file, is the users' view of it (names, units, parameters,
   capabilities); the equations are in docs/model.md.
 
-  Value references: FMI 2.0 has one value-reference space per base type. Reals: inputs 0-3,
-  outputs 10-24 and 30-55 (the bank and the inverse model), plant parameters 100-113, identifier
-  parameters 200-214 and 220-249 (the bank), tolerance 300. Integers 1000-1001, Boolean 2000 (kept apart from the Reals as well, for importers that key by
+  Value references: FMI 2.0 has one value-reference space per base type. Reals: inputs 0-4,
+  outputs 10-24, 30-55 (the bank and the inverse model) and 60-86 (the Bouc-Wen bank and the
+  general inverse), plant parameters 100-113, identifier parameters 200-214, 220-249 (the bank)
+  and 250-292 (the Bouc-Wen bank), tolerance 300, v_max 301. Integers 1000-1002, Boolean 2000 (kept apart from the Reals as well, for importers that key by
   value reference alone).
 
   ModelStructure indices are the 1-based positions of the ScalarVariables below:
@@ -26,11 +27,14 @@
   59-78 bank_theta_start_1..20                        79-98 bank_theta_1..20
   99 yield_force            100 post_yield_damping     101 stiffness_hat    102 force_offset
  103 F_hat_v0               104 dF_hat_dv
+ 105 F_desired   106-111 bw_rate_1..6   112-117 bw_rho_1..6   118 bw_eta   119 bw_selection_time
+ 120 bw_P0       121 bw_covariance_trace_max   122-144 bw_theta_start_1..23   145 v_max
+ 146-168 bw_theta_1..23   169 bw_rho   170 bw_selected   171 u_hat   172 d2F_hat_dv2   173 v_inverse
 -->
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="MRDamper"
-  guid="{7c1f3a52-5d0e-4b8e-9a61-2f4d8c3b9e17}"
+  guid="{b3e9d1c4-6a27-4f85-8d0b-93c5e7a41f26}"
   description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification of a LuGre model with voltage (Alvarez and Jimenez, IFAC 2002)"
   version="0.1.0"
   generationTool="mrdamper (hand-written modelDescription.xml, Rust cdylib)"
@@ -126,6 +130,16 @@
     </Unit>
     <Unit name="s2/m2">
       <BaseUnit m="-2" s="2"/>
+    </Unit>
+    <Unit name="N/V2">
+      <BaseUnit kg="-1" m="-3" s="4" A="2"/>
+    </Unit>
+    <Unit name="N.s/(m.V2)">
+      <BaseUnit kg="-1" m="-4" s="5" A="2"/>
+      <DisplayUnit name="N.s/(cm.V2)" factor="0.01"/>
+    </Unit>
+    <Unit name="m/(N.s)">
+      <BaseUnit kg="-1" s="1"/>
     </Unit>
   </UnitDefinitions>
 
@@ -343,8 +357,8 @@
       <Real unit="1" min="0" start="1"/>
     </ScalarVariable>
     <!-- Observer-bank identifier (docs/model.md §7) and the inverse model -->
-    <!-- 52 --><ScalarVariable name="identifier_model" valueReference="1001" causality="parameter" variability="fixed" initial="exact" description="Identified model: 1 = the paper's LuGre identifier (Eqs. 5-17), 2 = the observer bank (four fixed-rate observers, 20-term regressor, scaled RLS)">
-      <Integer min="1" max="2" start="1"/>
+    <!-- 52 --><ScalarVariable name="identifier_model" valueReference="1001" causality="parameter" variability="fixed" initial="exact" description="Identified model: 1 = the paper's LuGre identifier (Eqs. 5-17), 2 = the observer bank (four fixed-rate observers, 20-term regressor, scaled RLS), 3 = the Bouc-Wen bank with online model selection (six models of six Bouc-Wen observers driven by xdot - rho*(F_hat - f0), 23-term regressor in the filtered voltage u_hat)">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- 53 --><ScalarVariable name="bank_rate_1" valueReference="220" causality="parameter" variability="fixed" initial="exact" description="Fixed rate kappa_1 of observer 1 of the bank: dz_hat_1/dt = xdot - kappa_1*|xdot|*z_hat_1; > 0">
       <Real unit="1/m" displayUnit="1/cm" start="3000"/>
@@ -502,6 +516,214 @@
     <!-- 104 --><ScalarVariable name="dF_hat_dv" valueReference="55" causality="output" variability="continuous" description="Inverse model: derivative of the identified force with respect to v at the same point">
       <Real unit="N/V"/>
     </ScalarVariable>
+    <!-- The Bouc-Wen bank with multiple models (docs/model.md §8) and the general inverse -->
+    <!-- 105 --><ScalarVariable name="F_desired" valueReference="4" causality="input" variability="continuous" description="The force a semi-active controller wants; only v_inverse uses it (F, F_hat and the identifier never depend on it)">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 106 --><ScalarVariable name="bw_rate_1" valueReference="250" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rate r_1 of observer 1 of every model, dw_1/dt = r_1*d*(1 - w_1^2) towards saturation (docs/model.md §8); &gt; 0">
+      <Real unit="1/m" displayUnit="1/cm" start="2000"/>
+    </ScalarVariable>
+    <!-- 107 --><ScalarVariable name="bw_rate_2" valueReference="251" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rate r_2 of observer 2 of every model, dw_2/dt = r_2*d*(1 - w_2^2) towards saturation (docs/model.md §8); &gt; 0">
+      <Real unit="1/m" displayUnit="1/cm" start="5000"/>
+    </ScalarVariable>
+    <!-- 108 --><ScalarVariable name="bw_rate_3" valueReference="252" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rate r_3 of observer 3 of every model, dw_3/dt = r_3*d*(1 - w_3^2) towards saturation (docs/model.md §8); &gt; 0">
+      <Real unit="1/m" displayUnit="1/cm" start="10000"/>
+    </ScalarVariable>
+    <!-- 109 --><ScalarVariable name="bw_rate_4" valueReference="253" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rate r_4 of observer 4 of every model, dw_4/dt = r_4*d*(1 - w_4^2) towards saturation (docs/model.md §8); &gt; 0">
+      <Real unit="1/m" displayUnit="1/cm" start="20000"/>
+    </ScalarVariable>
+    <!-- 110 --><ScalarVariable name="bw_rate_5" valueReference="254" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rate r_5 of observer 5 of every model, dw_5/dt = r_5*d*(1 - w_5^2) towards saturation (docs/model.md §8); &gt; 0">
+      <Real unit="1/m" displayUnit="1/cm" start="50000"/>
+    </ScalarVariable>
+    <!-- 111 --><ScalarVariable name="bw_rate_6" valueReference="255" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rate r_6 of observer 6 of every model, dw_6/dt = r_6*d*(1 - w_6^2) towards saturation (docs/model.md §8); &gt; 0">
+      <Real unit="1/m" displayUnit="1/cm" start="100000"/>
+    </ScalarVariable>
+    <!-- 112 --><ScalarVariable name="bw_rho_1" valueReference="256" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rho of model 1 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0">
+      <Real unit="m/(N.s)" start="1.5e-5"/>
+    </ScalarVariable>
+    <!-- 113 --><ScalarVariable name="bw_rho_2" valueReference="257" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rho of model 2 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0">
+      <Real unit="m/(N.s)" start="2e-5"/>
+    </ScalarVariable>
+    <!-- 114 --><ScalarVariable name="bw_rho_3" valueReference="258" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rho of model 3 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0">
+      <Real unit="m/(N.s)" start="2.5e-5"/>
+    </ScalarVariable>
+    <!-- 115 --><ScalarVariable name="bw_rho_4" valueReference="259" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rho of model 4 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0">
+      <Real unit="m/(N.s)" start="3e-5"/>
+    </ScalarVariable>
+    <!-- 116 --><ScalarVariable name="bw_rho_5" valueReference="260" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rho of model 5 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0">
+      <Real unit="m/(N.s)" start="3.5e-5"/>
+    </ScalarVariable>
+    <!-- 117 --><ScalarVariable name="bw_rho_6" valueReference="261" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: fixed rho of model 6 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0">
+      <Real unit="m/(N.s)" start="4e-5"/>
+    </ScalarVariable>
+    <!-- 118 --><ScalarVariable name="bw_eta" valueReference="262" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: rate eta_hat of the identifier's own voltage filter, u_hat(k+1) = a*u_hat(k) + (1 - a)*v(k), a = exp(-eta_hat*Ts); &gt; 0">
+      <Real unit="1/s" start="200"/>
+    </ScalarVariable>
+    <!-- 119 --><ScalarVariable name="bw_selection_time" valueReference="263" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: time constant tau of the model selection's exponentially weighted squared a-priori error; &gt; 0">
+      <Real unit="s" start="0.5"/>
+    </ScalarVariable>
+    <!-- 120 --><ScalarVariable name="bw_P0" valueReference="264" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: initial covariance P(0) = bw_P0*I of every model, on the scaled estimate; &gt; 0">
+      <Real unit="1" start="100"/>
+    </ScalarVariable>
+    <!-- 121 --><ScalarVariable name="bw_covariance_trace_max" valueReference="265" causality="parameter" variability="fixed" initial="exact" description="Bouc-Wen bank: bound on the trace of each model's scaled covariance (scaled down when exceeded); &gt; 0">
+      <Real unit="1" start="1e6"/>
+    </ScalarVariable>
+    <!-- 122 --><ScalarVariable name="bw_theta_start_1" valueReference="270" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_1 (coefficient of w_1) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 123 --><ScalarVariable name="bw_theta_start_2" valueReference="271" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_2 (coefficient of w_1*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V" start="0"/>
+    </ScalarVariable>
+    <!-- 124 --><ScalarVariable name="bw_theta_start_3" valueReference="272" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_3 (coefficient of w_1*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V2" start="0"/>
+    </ScalarVariable>
+    <!-- 125 --><ScalarVariable name="bw_theta_start_4" valueReference="273" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_4 (coefficient of w_2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 126 --><ScalarVariable name="bw_theta_start_5" valueReference="274" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_5 (coefficient of w_2*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V" start="0"/>
+    </ScalarVariable>
+    <!-- 127 --><ScalarVariable name="bw_theta_start_6" valueReference="275" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_6 (coefficient of w_2*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V2" start="0"/>
+    </ScalarVariable>
+    <!-- 128 --><ScalarVariable name="bw_theta_start_7" valueReference="276" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_7 (coefficient of w_3) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 129 --><ScalarVariable name="bw_theta_start_8" valueReference="277" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_8 (coefficient of w_3*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V" start="0"/>
+    </ScalarVariable>
+    <!-- 130 --><ScalarVariable name="bw_theta_start_9" valueReference="278" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_9 (coefficient of w_3*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V2" start="0"/>
+    </ScalarVariable>
+    <!-- 131 --><ScalarVariable name="bw_theta_start_10" valueReference="279" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_10 (coefficient of w_4) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 132 --><ScalarVariable name="bw_theta_start_11" valueReference="280" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_11 (coefficient of w_4*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V" start="0"/>
+    </ScalarVariable>
+    <!-- 133 --><ScalarVariable name="bw_theta_start_12" valueReference="281" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_12 (coefficient of w_4*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V2" start="0"/>
+    </ScalarVariable>
+    <!-- 134 --><ScalarVariable name="bw_theta_start_13" valueReference="282" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_13 (coefficient of w_5) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 135 --><ScalarVariable name="bw_theta_start_14" valueReference="283" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_14 (coefficient of w_5*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V" start="0"/>
+    </ScalarVariable>
+    <!-- 136 --><ScalarVariable name="bw_theta_start_15" valueReference="284" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_15 (coefficient of w_5*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V2" start="0"/>
+    </ScalarVariable>
+    <!-- 137 --><ScalarVariable name="bw_theta_start_16" valueReference="285" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_16 (coefficient of w_6) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 138 --><ScalarVariable name="bw_theta_start_17" valueReference="286" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_17 (coefficient of w_6*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V" start="0"/>
+    </ScalarVariable>
+    <!-- 139 --><ScalarVariable name="bw_theta_start_18" valueReference="287" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_18 (coefficient of w_6*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/V2" start="0"/>
+    </ScalarVariable>
+    <!-- 140 --><ScalarVariable name="bw_theta_start_19" valueReference="288" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_19 (coefficient of xdot) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N.s/m" displayUnit="N.s/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 141 --><ScalarVariable name="bw_theta_start_20" valueReference="289" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_20 (coefficient of xdot*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N.s/(m.V)" displayUnit="N.s/(cm.V)" start="0"/>
+    </ScalarVariable>
+    <!-- 142 --><ScalarVariable name="bw_theta_start_21" valueReference="290" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_21 (coefficient of xdot*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N.s/(m.V2)" displayUnit="N.s/(cm.V2)" start="0"/>
+    </ScalarVariable>
+    <!-- 143 --><ScalarVariable name="bw_theta_start_22" valueReference="291" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_22 (coefficient of x) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N/m" displayUnit="N/cm" start="0"/>
+    </ScalarVariable>
+    <!-- 144 --><ScalarVariable name="bw_theta_start_23" valueReference="292" causality="parameter" variability="fixed" initial="exact" description="Initial estimate of bw_theta_23 (coefficient of 1) for every model of the Bouc-Wen bank, e.g. a model identified before">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 145 --><ScalarVariable name="v_max" valueReference="301" causality="parameter" variability="tunable" initial="exact" description="Upper end of the voltage range of v_inverse; &gt;= 0">
+      <Real unit="V" min="0" start="2.25"/>
+    </ScalarVariable>
+    <!-- 146 --><ScalarVariable name="bw_theta_1" valueReference="60" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_1 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 147 --><ScalarVariable name="bw_theta_2" valueReference="61" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_1*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V"/>
+    </ScalarVariable>
+    <!-- 148 --><ScalarVariable name="bw_theta_3" valueReference="62" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_1*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 149 --><ScalarVariable name="bw_theta_4" valueReference="63" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 150 --><ScalarVariable name="bw_theta_5" valueReference="64" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_2*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V"/>
+    </ScalarVariable>
+    <!-- 151 --><ScalarVariable name="bw_theta_6" valueReference="65" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_2*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 152 --><ScalarVariable name="bw_theta_7" valueReference="66" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_3 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 153 --><ScalarVariable name="bw_theta_8" valueReference="67" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_3*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V"/>
+    </ScalarVariable>
+    <!-- 154 --><ScalarVariable name="bw_theta_9" valueReference="68" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_3*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 155 --><ScalarVariable name="bw_theta_10" valueReference="69" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_4 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 156 --><ScalarVariable name="bw_theta_11" valueReference="70" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_4*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V"/>
+    </ScalarVariable>
+    <!-- 157 --><ScalarVariable name="bw_theta_12" valueReference="71" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_4*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 158 --><ScalarVariable name="bw_theta_13" valueReference="72" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_5 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 159 --><ScalarVariable name="bw_theta_14" valueReference="73" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_5*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V"/>
+    </ScalarVariable>
+    <!-- 160 --><ScalarVariable name="bw_theta_15" valueReference="74" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_5*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 161 --><ScalarVariable name="bw_theta_16" valueReference="75" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_6 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 162 --><ScalarVariable name="bw_theta_17" valueReference="76" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_6*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V"/>
+    </ScalarVariable>
+    <!-- 163 --><ScalarVariable name="bw_theta_18" valueReference="77" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of w_6*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 164 --><ScalarVariable name="bw_theta_19" valueReference="78" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of xdot of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N.s/m" displayUnit="N.s/cm"/>
+    </ScalarVariable>
+    <!-- 165 --><ScalarVariable name="bw_theta_20" valueReference="79" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of xdot*u_hat of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N.s/(m.V)" displayUnit="N.s/(cm.V)"/>
+    </ScalarVariable>
+    <!-- 166 --><ScalarVariable name="bw_theta_21" valueReference="80" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of xdot*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N.s/(m.V2)" displayUnit="N.s/(cm.V2)"/>
+    </ScalarVariable>
+    <!-- 167 --><ScalarVariable name="bw_theta_22" valueReference="81" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of x of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N/m" displayUnit="N/cm"/>
+    </ScalarVariable>
+    <!-- 168 --><ScalarVariable name="bw_theta_23" valueReference="82" causality="output" variability="continuous" description="Bouc-Wen bank: estimate of the coefficient of 1 of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 169 --><ScalarVariable name="bw_rho" valueReference="83" causality="output" variability="continuous" description="Bouc-Wen bank: rho of the reported model (0 with identifier_model = 1 or 2)">
+      <Real unit="m/(N.s)"/>
+    </ScalarVariable>
+    <!-- 170 --><ScalarVariable name="bw_selected" valueReference="1002" causality="output" variability="discrete" description="Bouc-Wen bank: index m* of the reported model, the one with the smallest recent a-priori error when the latest sample was taken (1 before the first sample; 0 with identifier_model = 1 or 2)">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 171 --><ScalarVariable name="u_hat" valueReference="84" causality="output" variability="continuous" description="The voltage the identified model uses at the next sample: the identifier's filtered voltage u_hat (identifier_model = 3), the input v (negative as 0) otherwise; F_hat after the next step = F_hat_v0 + dF_hat_dv*u_hat + d2F_hat_dv2*u_hat^2/2">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- 172 --><ScalarVariable name="d2F_hat_dv2" valueReference="85" causality="output" variability="continuous" description="Steady-voltage map: second derivative of F_hat_ss(v) = F_hat_v0 + dF_hat_dv*v + d2F_hat_dv2*v^2/2 (0 with identifier_model = 1 or 2)">
+      <Real unit="N/V2"/>
+    </ScalarVariable>
+    <!-- 173 --><ScalarVariable name="v_inverse" valueReference="86" causality="output" variability="continuous" description="The voltage in [0, v_max] whose steady-voltage map F_hat_ss(v) is nearest F_desired (the smallest where several are); without voltage sensitivity the clipped-optimal rule: v_max if (F_desired - F_fit)*F_fit &gt; 0, else 0, F_fit = F or F_measured by identifier_source">
+      <Real unit="V"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -551,6 +773,38 @@
       <!-- the inverse model at the current inputs: x enters through the bank's x term, xdot through every term -->
       <Unknown index="103" dependencies="1 2"/>
       <Unknown index="104" dependencies="2"/>
+      <!-- the Bouc-Wen bank: outputs of the latest sample -->
+      <Unknown index="146" dependencies=""/>
+      <Unknown index="147" dependencies=""/>
+      <Unknown index="148" dependencies=""/>
+      <Unknown index="149" dependencies=""/>
+      <Unknown index="150" dependencies=""/>
+      <Unknown index="151" dependencies=""/>
+      <Unknown index="152" dependencies=""/>
+      <Unknown index="153" dependencies=""/>
+      <Unknown index="154" dependencies=""/>
+      <Unknown index="155" dependencies=""/>
+      <Unknown index="156" dependencies=""/>
+      <Unknown index="157" dependencies=""/>
+      <Unknown index="158" dependencies=""/>
+      <Unknown index="159" dependencies=""/>
+      <Unknown index="160" dependencies=""/>
+      <Unknown index="161" dependencies=""/>
+      <Unknown index="162" dependencies=""/>
+      <Unknown index="163" dependencies=""/>
+      <Unknown index="164" dependencies=""/>
+      <Unknown index="165" dependencies=""/>
+      <Unknown index="166" dependencies=""/>
+      <Unknown index="167" dependencies=""/>
+      <Unknown index="168" dependencies=""/>
+      <Unknown index="169" dependencies=""/>
+      <Unknown index="170" dependencies=""/>
+      <!-- u_hat is the input v itself for identifier_model = 1, 2 -->
+      <Unknown index="171" dependencies="3"/>
+      <!-- the xdot*u_hat^2 term of the Bouc-Wen bank -->
+      <Unknown index="172" dependencies="2"/>
+      <!-- the steady-voltage map at x, xdot inverted at F_desired; the fallback compares F_desired with F (x, xdot) or F_measured -->
+      <Unknown index="173" dependencies="1 2 4 105"/>
     </Outputs>
     <InitialUnknowns>
       <!-- At the start y = x, z = 0, u = 0: F = c1a*c0a*xdot/(c0a + c1a) + k1*(x - x0) -->
@@ -598,10 +852,42 @@
       <Unknown index="100" dependencies=""/>
       <Unknown index="101" dependencies=""/>
       <Unknown index="102" dependencies=""/>
-      <!-- with z_hat = 0: theta4_start*xdot (paper), or the bank's xdot, x and 1 terms -->
-      <Unknown index="103" dependencies="1 2 42 52 75 77 78"/>
-      <!-- with z_hat = 0: 0 (paper), or the bank's xdot*v term -->
-      <Unknown index="104" dependencies="2 52 76"/>
+      <!-- with z_hat = 0: theta4_start*xdot (paper), or the bank's (or the Bouc-Wen bank's) xdot, x and 1 terms -->
+      <Unknown index="103" dependencies="1 2 42 52 75 77 78 140 143 144"/>
+      <!-- with z_hat = 0: 0 (paper), or the bank's xdot*v term, or the Bouc-Wen bank's xdot*u_hat term -->
+      <Unknown index="104" dependencies="2 52 76 141"/>
+      <!-- Bouc-Wen bank: theta = bw_theta_start with identifier_model = 3, 0 otherwise; rho of model 1 -->
+      <Unknown index="146" dependencies="52 122"/>
+      <Unknown index="147" dependencies="52 123"/>
+      <Unknown index="148" dependencies="52 124"/>
+      <Unknown index="149" dependencies="52 125"/>
+      <Unknown index="150" dependencies="52 126"/>
+      <Unknown index="151" dependencies="52 127"/>
+      <Unknown index="152" dependencies="52 128"/>
+      <Unknown index="153" dependencies="52 129"/>
+      <Unknown index="154" dependencies="52 130"/>
+      <Unknown index="155" dependencies="52 131"/>
+      <Unknown index="156" dependencies="52 132"/>
+      <Unknown index="157" dependencies="52 133"/>
+      <Unknown index="158" dependencies="52 134"/>
+      <Unknown index="159" dependencies="52 135"/>
+      <Unknown index="160" dependencies="52 136"/>
+      <Unknown index="161" dependencies="52 137"/>
+      <Unknown index="162" dependencies="52 138"/>
+      <Unknown index="163" dependencies="52 139"/>
+      <Unknown index="164" dependencies="52 140"/>
+      <Unknown index="165" dependencies="52 141"/>
+      <Unknown index="166" dependencies="52 142"/>
+      <Unknown index="167" dependencies="52 143"/>
+      <Unknown index="168" dependencies="52 144"/>
+      <Unknown index="169" dependencies="52 112"/>
+      <Unknown index="170" dependencies="52"/>
+      <!-- u_hat(0) = 0 (model 3) or v -->
+      <Unknown index="171" dependencies="3 52"/>
+      <!-- with w = 0: the xdot*u_hat^2 start term -->
+      <Unknown index="172" dependencies="2 52 142"/>
+      <!-- the map of the start values (F_hat_v0, dF_hat_dv, d2F_hat_dv2) inverted; the fallback with F -->
+      <Unknown index="173" dependencies="1 2 4 20 23 25 26 35 42 52 75 76 77 78 105 140 141 142 143 144 145"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -148,7 +148,7 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
 /// The header of the CLI's output CSV: the time, then the inputs and outputs by interface name
 /// (those of [`Outputs::NAMES`], in the model description's order).
 pub fn output_header() -> String {
-    let mut header = String::from("time,x,xdot,v,F_measured");
+    let mut header = String::from("time,x,xdot,v,F_measured,F_desired");
     for name in Outputs::NAMES {
         header.push(',');
         header.push_str(name);
@@ -162,8 +162,8 @@ pub fn write_row(out: &mut impl Write, row: &Row) -> io::Result<()> {
     let i = &row.inputs;
     write!(
         out,
-        "{:?},{:?},{:?},{:?},{:?}",
-        row.time, i.x, i.xdot, i.v, i.f_measured
+        "{:?},{:?},{:?},{:?},{:?},{:?}",
+        row.time, i.x, i.xdot, i.v, i.f_measured, i.f_desired
     )?;
     for v in row.outputs.values() {
         write!(out, ",{v:?}")?;

@@ -12,8 +12,8 @@
     Boolean, with the same names, value references, units, display units, starts, bounds and
     descriptions; initial is written out (exact for inputs and parameters, calculated for outputs).
   - Value references: FMI 3.0 has one space for all types, and the FMI 2.0 description keeps its
-    types apart. Float64 0-3, 10-24, 30-55, 100-113, 200-214, 220-225, 230-249, 300, 999 (time);
-    Int32 1000-1001; Boolean 2000.
+    types apart. Float64 0-4, 10-24, 30-55, 60-86, 100-113, 200-214, 220-225, 230-265, 270-292,
+    300-301, 999 (time); Int32 1000-1002; Boolean 2000.
   - One variable more than in FMI 2.0: time (valueReference 999), the independent variable that
     FMI 3.0 requires.
   - ModelStructure by value reference: Output and InitialUnknown with the dependencies of the
@@ -33,7 +33,7 @@
 <fmiModelDescription
   fmiVersion="3.0"
   modelName="MRDamper"
-  instantiationToken="{7c1f3a52-5d0e-4b8e-9a61-2f4d8c3b9e17}"
+  instantiationToken="{b3e9d1c4-6a27-4f85-8d0b-93c5e7a41f26}"
   description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification of a LuGre model with voltage (Alvarez and Jimenez, IFAC 2002)"
   version="0.1.0"
   generationTool="mrdamper build.rs, from modelDescription/modelDescription.xml (Rust cdylib)"
@@ -133,6 +133,16 @@
     <Unit name="s2/m2">
       <BaseUnit m="-2" s="2"/>
     </Unit>
+    <Unit name="N/V2">
+      <BaseUnit kg="-1" m="-3" s="4" A="2"/>
+    </Unit>
+    <Unit name="N.s/(m.V2)">
+      <BaseUnit kg="-1" m="-4" s="5" A="2"/>
+      <DisplayUnit name="N.s/(cm.V2)" factor="0.01"/>
+    </Unit>
+    <Unit name="m/(N.s)">
+      <BaseUnit kg="-1" s="1"/>
+    </Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -209,7 +219,7 @@
     <Float64 name="excitation_min" valueReference="214" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" start="1" description="Dead zone of the identifier: a sample whose normalized excitation U'*diag(P0)*U is below this leaves theta and P untouched (prevents covariance wind-up without excitation); 0 switches it off; &gt;= 0"/>
 
     <!-- Observer-bank identifier (docs/model.md §7) and the inverse model -->
-    <Int32 name="identifier_model" valueReference="1001" causality="parameter" variability="fixed" initial="exact" min="1" max="2" start="1" description="Identified model: 1 = the paper's LuGre identifier (Eqs. 5-17), 2 = the observer bank (four fixed-rate observers, 20-term regressor, scaled RLS)"/>
+    <Int32 name="identifier_model" valueReference="1001" causality="parameter" variability="fixed" initial="exact" min="1" max="3" start="1" description="Identified model: 1 = the paper's LuGre identifier (Eqs. 5-17), 2 = the observer bank (four fixed-rate observers, 20-term regressor, scaled RLS), 3 = the Bouc-Wen bank with online model selection (six models of six Bouc-Wen observers driven by xdot - rho*(F_hat - f0), 23-term regressor in the filtered voltage u_hat)"/>
     <Float64 name="bank_rate_1" valueReference="220" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="3000" description="Fixed rate kappa_1 of observer 1 of the bank: dz_hat_1/dt = xdot - kappa_1*|xdot|*z_hat_1; &gt; 0"/>
     <Float64 name="bank_rate_2" valueReference="221" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="10000" description="Fixed rate kappa_2 of observer 2 of the bank: dz_hat_2/dt = xdot - kappa_2*|xdot|*z_hat_2; &gt; 0"/>
     <Float64 name="bank_rate_3" valueReference="222" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="30000" description="Fixed rate kappa_3 of observer 3 of the bank: dz_hat_3/dt = xdot - kappa_3*|xdot|*z_hat_3; &gt; 0"/>
@@ -262,6 +272,77 @@
     <Float64 name="force_offset" valueReference="53" causality="output" variability="continuous" initial="calculated" unit="N" description="Identified force offset f0 = theta_1 of the bank at the latest sample (0 for the paper's model and before the first sample)"/>
     <Float64 name="F_hat_v0" valueReference="54" causality="output" variability="continuous" initial="calculated" unit="N" description="Inverse model: identified force at v = 0 for the current inputs x, xdot, the observer state(s) now and the latest estimate; the next sample predicts F_hat = F_hat_v0 + dF_hat_dv*v"/>
     <Float64 name="dF_hat_dv" valueReference="55" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Inverse model: derivative of the identified force with respect to v at the same point"/>
+
+    <!-- The Bouc-Wen bank with multiple models (docs/model.md §8) and the general inverse -->
+    <Float64 name="F_desired" valueReference="4" causality="input" variability="continuous" initial="exact" unit="N" start="0" description="The force a semi-active controller wants; only v_inverse uses it (F, F_hat and the identifier never depend on it)"/>
+    <Float64 name="bw_rate_1" valueReference="250" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="2000" description="Bouc-Wen bank: fixed rate r_1 of observer 1 of every model, dw_1/dt = r_1*d*(1 - w_1^2) towards saturation (docs/model.md §8); &gt; 0"/>
+    <Float64 name="bw_rate_2" valueReference="251" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="5000" description="Bouc-Wen bank: fixed rate r_2 of observer 2 of every model, dw_2/dt = r_2*d*(1 - w_2^2) towards saturation (docs/model.md §8); &gt; 0"/>
+    <Float64 name="bw_rate_3" valueReference="252" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="10000" description="Bouc-Wen bank: fixed rate r_3 of observer 3 of every model, dw_3/dt = r_3*d*(1 - w_3^2) towards saturation (docs/model.md §8); &gt; 0"/>
+    <Float64 name="bw_rate_4" valueReference="253" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="20000" description="Bouc-Wen bank: fixed rate r_4 of observer 4 of every model, dw_4/dt = r_4*d*(1 - w_4^2) towards saturation (docs/model.md §8); &gt; 0"/>
+    <Float64 name="bw_rate_5" valueReference="254" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="50000" description="Bouc-Wen bank: fixed rate r_5 of observer 5 of every model, dw_5/dt = r_5*d*(1 - w_5^2) towards saturation (docs/model.md §8); &gt; 0"/>
+    <Float64 name="bw_rate_6" valueReference="255" causality="parameter" variability="fixed" initial="exact" unit="1/m" displayUnit="1/cm" start="100000" description="Bouc-Wen bank: fixed rate r_6 of observer 6 of every model, dw_6/dt = r_6*d*(1 - w_6^2) towards saturation (docs/model.md §8); &gt; 0"/>
+    <Float64 name="bw_rho_1" valueReference="256" causality="parameter" variability="fixed" initial="exact" unit="m/(N.s)" start="1.5e-5" description="Bouc-Wen bank: fixed rho of model 1 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0"/>
+    <Float64 name="bw_rho_2" valueReference="257" causality="parameter" variability="fixed" initial="exact" unit="m/(N.s)" start="2e-5" description="Bouc-Wen bank: fixed rho of model 2 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0"/>
+    <Float64 name="bw_rho_3" valueReference="258" causality="parameter" variability="fixed" initial="exact" unit="m/(N.s)" start="2.5e-5" description="Bouc-Wen bank: fixed rho of model 3 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0"/>
+    <Float64 name="bw_rho_4" valueReference="259" causality="parameter" variability="fixed" initial="exact" unit="m/(N.s)" start="3e-5" description="Bouc-Wen bank: fixed rho of model 4 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0"/>
+    <Float64 name="bw_rho_5" valueReference="260" causality="parameter" variability="fixed" initial="exact" unit="m/(N.s)" start="3.5e-5" description="Bouc-Wen bank: fixed rho of model 5 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0"/>
+    <Float64 name="bw_rho_6" valueReference="261" causality="parameter" variability="fixed" initial="exact" unit="m/(N.s)" start="4e-5" description="Bouc-Wen bank: fixed rho of model 6 (about 1/c1), its observers' drive d = xdot - rho*(F_hat - f0); &gt; 0"/>
+    <Float64 name="bw_eta" valueReference="262" causality="parameter" variability="fixed" initial="exact" unit="1/s" start="200" description="Bouc-Wen bank: rate eta_hat of the identifier's own voltage filter, u_hat(k+1) = a*u_hat(k) + (1 - a)*v(k), a = exp(-eta_hat*Ts); &gt; 0"/>
+    <Float64 name="bw_selection_time" valueReference="263" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.5" description="Bouc-Wen bank: time constant tau of the model selection's exponentially weighted squared a-priori error; &gt; 0"/>
+    <Float64 name="bw_P0" valueReference="264" causality="parameter" variability="fixed" initial="exact" unit="1" start="100" description="Bouc-Wen bank: initial covariance P(0) = bw_P0*I of every model, on the scaled estimate; &gt; 0"/>
+    <Float64 name="bw_covariance_trace_max" valueReference="265" causality="parameter" variability="fixed" initial="exact" unit="1" start="1e6" description="Bouc-Wen bank: bound on the trace of each model's scaled covariance (scaled down when exceeded); &gt; 0"/>
+    <Float64 name="bw_theta_start_1" valueReference="270" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_1 (coefficient of w_1) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_2" valueReference="271" causality="parameter" variability="fixed" initial="exact" unit="N/V" start="0" description="Initial estimate of bw_theta_2 (coefficient of w_1*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_3" valueReference="272" causality="parameter" variability="fixed" initial="exact" unit="N/V2" start="0" description="Initial estimate of bw_theta_3 (coefficient of w_1*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_4" valueReference="273" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_4 (coefficient of w_2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_5" valueReference="274" causality="parameter" variability="fixed" initial="exact" unit="N/V" start="0" description="Initial estimate of bw_theta_5 (coefficient of w_2*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_6" valueReference="275" causality="parameter" variability="fixed" initial="exact" unit="N/V2" start="0" description="Initial estimate of bw_theta_6 (coefficient of w_2*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_7" valueReference="276" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_7 (coefficient of w_3) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_8" valueReference="277" causality="parameter" variability="fixed" initial="exact" unit="N/V" start="0" description="Initial estimate of bw_theta_8 (coefficient of w_3*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_9" valueReference="278" causality="parameter" variability="fixed" initial="exact" unit="N/V2" start="0" description="Initial estimate of bw_theta_9 (coefficient of w_3*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_10" valueReference="279" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_10 (coefficient of w_4) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_11" valueReference="280" causality="parameter" variability="fixed" initial="exact" unit="N/V" start="0" description="Initial estimate of bw_theta_11 (coefficient of w_4*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_12" valueReference="281" causality="parameter" variability="fixed" initial="exact" unit="N/V2" start="0" description="Initial estimate of bw_theta_12 (coefficient of w_4*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_13" valueReference="282" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_13 (coefficient of w_5) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_14" valueReference="283" causality="parameter" variability="fixed" initial="exact" unit="N/V" start="0" description="Initial estimate of bw_theta_14 (coefficient of w_5*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_15" valueReference="284" causality="parameter" variability="fixed" initial="exact" unit="N/V2" start="0" description="Initial estimate of bw_theta_15 (coefficient of w_5*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_16" valueReference="285" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_16 (coefficient of w_6) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_17" valueReference="286" causality="parameter" variability="fixed" initial="exact" unit="N/V" start="0" description="Initial estimate of bw_theta_17 (coefficient of w_6*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_18" valueReference="287" causality="parameter" variability="fixed" initial="exact" unit="N/V2" start="0" description="Initial estimate of bw_theta_18 (coefficient of w_6*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_19" valueReference="288" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" displayUnit="N.s/cm" start="0" description="Initial estimate of bw_theta_19 (coefficient of xdot) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_20" valueReference="289" causality="parameter" variability="fixed" initial="exact" unit="N.s/(m.V)" displayUnit="N.s/(cm.V)" start="0" description="Initial estimate of bw_theta_20 (coefficient of xdot*u_hat) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_21" valueReference="290" causality="parameter" variability="fixed" initial="exact" unit="N.s/(m.V2)" displayUnit="N.s/(cm.V2)" start="0" description="Initial estimate of bw_theta_21 (coefficient of xdot*u_hat^2) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_22" valueReference="291" causality="parameter" variability="fixed" initial="exact" unit="N/m" displayUnit="N/cm" start="0" description="Initial estimate of bw_theta_22 (coefficient of x) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="bw_theta_start_23" valueReference="292" causality="parameter" variability="fixed" initial="exact" unit="N" start="0" description="Initial estimate of bw_theta_23 (coefficient of 1) for every model of the Bouc-Wen bank, e.g. a model identified before"/>
+    <Float64 name="v_max" valueReference="301" causality="parameter" variability="tunable" initial="exact" unit="V" min="0" start="2.25" description="Upper end of the voltage range of v_inverse; &gt;= 0"/>
+    <Float64 name="bw_theta_1" valueReference="60" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of w_1 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_2" valueReference="61" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Bouc-Wen bank: estimate of the coefficient of w_1*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_3" valueReference="62" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Bouc-Wen bank: estimate of the coefficient of w_1*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_4" valueReference="63" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of w_2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_5" valueReference="64" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Bouc-Wen bank: estimate of the coefficient of w_2*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_6" valueReference="65" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Bouc-Wen bank: estimate of the coefficient of w_2*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_7" valueReference="66" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of w_3 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_8" valueReference="67" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Bouc-Wen bank: estimate of the coefficient of w_3*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_9" valueReference="68" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Bouc-Wen bank: estimate of the coefficient of w_3*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_10" valueReference="69" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of w_4 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_11" valueReference="70" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Bouc-Wen bank: estimate of the coefficient of w_4*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_12" valueReference="71" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Bouc-Wen bank: estimate of the coefficient of w_4*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_13" valueReference="72" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of w_5 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_14" valueReference="73" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Bouc-Wen bank: estimate of the coefficient of w_5*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_15" valueReference="74" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Bouc-Wen bank: estimate of the coefficient of w_5*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_16" valueReference="75" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of w_6 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_17" valueReference="76" causality="output" variability="continuous" initial="calculated" unit="N/V" description="Bouc-Wen bank: estimate of the coefficient of w_6*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_18" valueReference="77" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Bouc-Wen bank: estimate of the coefficient of w_6*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_19" valueReference="78" causality="output" variability="continuous" initial="calculated" unit="N.s/m" displayUnit="N.s/cm" description="Bouc-Wen bank: estimate of the coefficient of xdot of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_20" valueReference="79" causality="output" variability="continuous" initial="calculated" unit="N.s/(m.V)" displayUnit="N.s/(cm.V)" description="Bouc-Wen bank: estimate of the coefficient of xdot*u_hat of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_21" valueReference="80" causality="output" variability="continuous" initial="calculated" unit="N.s/(m.V2)" displayUnit="N.s/(cm.V2)" description="Bouc-Wen bank: estimate of the coefficient of xdot*u_hat^2 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_22" valueReference="81" causality="output" variability="continuous" initial="calculated" unit="N/m" displayUnit="N/cm" description="Bouc-Wen bank: estimate of the coefficient of x of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_theta_23" valueReference="82" causality="output" variability="continuous" initial="calculated" unit="N" description="Bouc-Wen bank: estimate of the coefficient of 1 of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="bw_rho" valueReference="83" causality="output" variability="continuous" initial="calculated" unit="m/(N.s)" description="Bouc-Wen bank: rho of the reported model (0 with identifier_model = 1 or 2)"/>
+    <Int32 name="bw_selected" valueReference="1002" causality="output" variability="discrete" initial="calculated" description="Bouc-Wen bank: index m* of the reported model, the one with the smallest recent a-priori error when the latest sample was taken (1 before the first sample; 0 with identifier_model = 1 or 2)"/>
+    <Float64 name="u_hat" valueReference="84" causality="output" variability="continuous" initial="calculated" unit="V" description="The voltage the identified model uses at the next sample: the identifier's filtered voltage u_hat (identifier_model = 3), the input v (negative as 0) otherwise; F_hat after the next step = F_hat_v0 + dF_hat_dv*u_hat + d2F_hat_dv2*u_hat^2/2"/>
+    <Float64 name="d2F_hat_dv2" valueReference="85" causality="output" variability="continuous" initial="calculated" unit="N/V2" description="Steady-voltage map: second derivative of F_hat_ss(v) = F_hat_v0 + dF_hat_dv*v + d2F_hat_dv2*v^2/2 (0 with identifier_model = 1 or 2)"/>
+    <Float64 name="v_inverse" valueReference="86" causality="output" variability="continuous" initial="calculated" unit="V" description="The voltage in [0, v_max] whose steady-voltage map F_hat_ss(v) is nearest F_desired (the smallest where several are); without voltage sensitivity the clipped-optimal rule: v_max if (F_desired - F_fit)*F_fit &gt; 0, else 0, F_fit = F or F_measured by identifier_source"/>
   </ModelVariables>
 
   <ModelStructure>
@@ -311,6 +392,38 @@
     <!-- the inverse model at the current inputs: x enters through the bank's x term, xdot through every term -->
     <Output valueReference="54" dependencies="0 1 220 221 222 223"/> <!-- F_hat_v0(x, xdot; bank_rate_1, bank_rate_2, bank_rate_3, bank_rate_4) -->
     <Output valueReference="55" dependencies="1 220 221 222 223"/> <!-- dF_hat_dv(xdot; bank_rate_1, bank_rate_2, bank_rate_3, bank_rate_4) -->
+    <!-- the Bouc-Wen bank: outputs of the latest sample -->
+    <Output valueReference="60" dependencies=""/> <!-- bw_theta_1() -->
+    <Output valueReference="61" dependencies=""/> <!-- bw_theta_2() -->
+    <Output valueReference="62" dependencies=""/> <!-- bw_theta_3() -->
+    <Output valueReference="63" dependencies=""/> <!-- bw_theta_4() -->
+    <Output valueReference="64" dependencies=""/> <!-- bw_theta_5() -->
+    <Output valueReference="65" dependencies=""/> <!-- bw_theta_6() -->
+    <Output valueReference="66" dependencies=""/> <!-- bw_theta_7() -->
+    <Output valueReference="67" dependencies=""/> <!-- bw_theta_8() -->
+    <Output valueReference="68" dependencies=""/> <!-- bw_theta_9() -->
+    <Output valueReference="69" dependencies=""/> <!-- bw_theta_10() -->
+    <Output valueReference="70" dependencies=""/> <!-- bw_theta_11() -->
+    <Output valueReference="71" dependencies=""/> <!-- bw_theta_12() -->
+    <Output valueReference="72" dependencies=""/> <!-- bw_theta_13() -->
+    <Output valueReference="73" dependencies=""/> <!-- bw_theta_14() -->
+    <Output valueReference="74" dependencies=""/> <!-- bw_theta_15() -->
+    <Output valueReference="75" dependencies=""/> <!-- bw_theta_16() -->
+    <Output valueReference="76" dependencies=""/> <!-- bw_theta_17() -->
+    <Output valueReference="77" dependencies=""/> <!-- bw_theta_18() -->
+    <Output valueReference="78" dependencies=""/> <!-- bw_theta_19() -->
+    <Output valueReference="79" dependencies=""/> <!-- bw_theta_20() -->
+    <Output valueReference="80" dependencies=""/> <!-- bw_theta_21() -->
+    <Output valueReference="81" dependencies=""/> <!-- bw_theta_22() -->
+    <Output valueReference="82" dependencies=""/> <!-- bw_theta_23() -->
+    <Output valueReference="83" dependencies=""/> <!-- bw_rho() -->
+    <Output valueReference="1002" dependencies=""/> <!-- bw_selected() -->
+    <!-- u_hat is the input v itself for identifier_model = 1, 2 -->
+    <Output valueReference="84" dependencies="2"/> <!-- u_hat(v) -->
+    <!-- the xdot*u_hat^2 term of the Bouc-Wen bank -->
+    <Output valueReference="85" dependencies="1"/> <!-- d2F_hat_dv2(xdot) -->
+    <!-- the steady-voltage map at x, xdot inverted at F_desired; the fallback compares F_desired with F (x, xdot) or F_measured -->
+    <Output valueReference="86" dependencies="0 1 3 4"/> <!-- v_inverse(x, xdot, F_measured, F_desired) -->
 
     <!-- Initialization Mode, from the FMI 2.0 <InitialUnknowns>: the knowns each output depends on -->
     <!-- At the start y = x, z = 0, u = 0: F = c1a*c0a*xdot/(c0a + c1a) + k1*(x - x0) -->
@@ -358,10 +471,42 @@
     <InitialUnknown valueReference="51" dependencies=""/> <!-- post_yield_damping() -->
     <InitialUnknown valueReference="52" dependencies=""/> <!-- stiffness_hat() -->
     <InitialUnknown valueReference="53" dependencies=""/> <!-- force_offset() -->
-    <!-- with z_hat = 0: theta4_start*xdot (paper), or the bank's xdot, x and 1 terms -->
-    <InitialUnknown valueReference="54" dependencies="0 1 206 1001 246 248 249"/> <!-- F_hat_v0(x, xdot, theta4_start, identifier_model, bank_theta_start_17, bank_theta_start_19, bank_theta_start_20) -->
-    <!-- with z_hat = 0: 0 (paper), or the bank's xdot*v term -->
-    <InitialUnknown valueReference="55" dependencies="1 1001 247"/> <!-- dF_hat_dv(xdot, identifier_model, bank_theta_start_18) -->
+    <!-- with z_hat = 0: theta4_start*xdot (paper), or the bank's (or the Bouc-Wen bank's) xdot, x and 1 terms -->
+    <InitialUnknown valueReference="54" dependencies="0 1 206 1001 246 248 249 288 291 292"/> <!-- F_hat_v0(x, xdot, theta4_start, identifier_model, bank_theta_start_17, bank_theta_start_19, bank_theta_start_20, bw_theta_start_19, bw_theta_start_22, bw_theta_start_23) -->
+    <!-- with z_hat = 0: 0 (paper), or the bank's xdot*v term, or the Bouc-Wen bank's xdot*u_hat term -->
+    <InitialUnknown valueReference="55" dependencies="1 1001 247 289"/> <!-- dF_hat_dv(xdot, identifier_model, bank_theta_start_18, bw_theta_start_20) -->
+    <!-- Bouc-Wen bank: theta = bw_theta_start with identifier_model = 3, 0 otherwise; rho of model 1 -->
+    <InitialUnknown valueReference="60" dependencies="1001 270"/> <!-- bw_theta_1(identifier_model, bw_theta_start_1) -->
+    <InitialUnknown valueReference="61" dependencies="1001 271"/> <!-- bw_theta_2(identifier_model, bw_theta_start_2) -->
+    <InitialUnknown valueReference="62" dependencies="1001 272"/> <!-- bw_theta_3(identifier_model, bw_theta_start_3) -->
+    <InitialUnknown valueReference="63" dependencies="1001 273"/> <!-- bw_theta_4(identifier_model, bw_theta_start_4) -->
+    <InitialUnknown valueReference="64" dependencies="1001 274"/> <!-- bw_theta_5(identifier_model, bw_theta_start_5) -->
+    <InitialUnknown valueReference="65" dependencies="1001 275"/> <!-- bw_theta_6(identifier_model, bw_theta_start_6) -->
+    <InitialUnknown valueReference="66" dependencies="1001 276"/> <!-- bw_theta_7(identifier_model, bw_theta_start_7) -->
+    <InitialUnknown valueReference="67" dependencies="1001 277"/> <!-- bw_theta_8(identifier_model, bw_theta_start_8) -->
+    <InitialUnknown valueReference="68" dependencies="1001 278"/> <!-- bw_theta_9(identifier_model, bw_theta_start_9) -->
+    <InitialUnknown valueReference="69" dependencies="1001 279"/> <!-- bw_theta_10(identifier_model, bw_theta_start_10) -->
+    <InitialUnknown valueReference="70" dependencies="1001 280"/> <!-- bw_theta_11(identifier_model, bw_theta_start_11) -->
+    <InitialUnknown valueReference="71" dependencies="1001 281"/> <!-- bw_theta_12(identifier_model, bw_theta_start_12) -->
+    <InitialUnknown valueReference="72" dependencies="1001 282"/> <!-- bw_theta_13(identifier_model, bw_theta_start_13) -->
+    <InitialUnknown valueReference="73" dependencies="1001 283"/> <!-- bw_theta_14(identifier_model, bw_theta_start_14) -->
+    <InitialUnknown valueReference="74" dependencies="1001 284"/> <!-- bw_theta_15(identifier_model, bw_theta_start_15) -->
+    <InitialUnknown valueReference="75" dependencies="1001 285"/> <!-- bw_theta_16(identifier_model, bw_theta_start_16) -->
+    <InitialUnknown valueReference="76" dependencies="1001 286"/> <!-- bw_theta_17(identifier_model, bw_theta_start_17) -->
+    <InitialUnknown valueReference="77" dependencies="1001 287"/> <!-- bw_theta_18(identifier_model, bw_theta_start_18) -->
+    <InitialUnknown valueReference="78" dependencies="1001 288"/> <!-- bw_theta_19(identifier_model, bw_theta_start_19) -->
+    <InitialUnknown valueReference="79" dependencies="1001 289"/> <!-- bw_theta_20(identifier_model, bw_theta_start_20) -->
+    <InitialUnknown valueReference="80" dependencies="1001 290"/> <!-- bw_theta_21(identifier_model, bw_theta_start_21) -->
+    <InitialUnknown valueReference="81" dependencies="1001 291"/> <!-- bw_theta_22(identifier_model, bw_theta_start_22) -->
+    <InitialUnknown valueReference="82" dependencies="1001 292"/> <!-- bw_theta_23(identifier_model, bw_theta_start_23) -->
+    <InitialUnknown valueReference="83" dependencies="1001 256"/> <!-- bw_rho(identifier_model, bw_rho_1) -->
+    <InitialUnknown valueReference="1002" dependencies="1001"/> <!-- bw_selected(identifier_model) -->
+    <!-- u_hat(0) = 0 (model 3) or v -->
+    <InitialUnknown valueReference="84" dependencies="2 1001"/> <!-- u_hat(v, identifier_model) -->
+    <!-- with w = 0: the xdot*u_hat^2 start term -->
+    <InitialUnknown valueReference="85" dependencies="1 1001 290"/> <!-- d2F_hat_dv2(xdot, identifier_model, bw_theta_start_21) -->
+    <!-- the map of the start values (F_hat_v0, dF_hat_dv, d2F_hat_dv2) inverted; the fallback with F -->
+    <InitialUnknown valueReference="86" dependencies="0 1 3 100 103 105 106 1000 206 1001 246 247 248 249 4 288 289 290 291 292 301"/> <!-- v_inverse(x, xdot, F_measured, c0a, c1a, k1, x0, identifier_source, theta4_start, identifier_model, bank_theta_start_17, bank_theta_start_18, bank_theta_start_19, bank_theta_start_20, F_desired, bw_theta_start_19, bw_theta_start_20, bw_theta_start_21, bw_theta_start_22, bw_theta_start_23, v_max) -->
   </ModelStructure>
 
 </fmiModelDescription>

@@ -57,8 +57,11 @@ OPTIONS:
   --out FILE.csv           write the run here (default: no CSV, summary only; - = stdout)
   --tolerance RTOL         plant integrator relative tolerance (default 1e-6)
   --method NAME            plant integrator: rosenbrock4 (default) or dopri5
-  --identifier paper|bank  identified model: the paper's LuGre identifier (default) or the
-                           observer bank (four fixed-rate observers, 20-term regressor)
+  --identifier paper|bank|bw
+                           identified model: the paper's LuGre identifier (default), the
+                           observer bank (four fixed-rate observers, 20-term regressor) or
+                           the Bouc-Wen bank (six models of six Bouc-Wen observers with
+                           online model selection, docs/model.md §8)
   --lambda L               forgetting factor, 0 < L <= 1 (default 0.999; both identifiers)
   --sample-period TS       identifier sample period in s (default 0.001; both)
   --excitation-min E       dead zone: skip RLS updates whose excitation is below E
@@ -77,6 +80,16 @@ OPTIONS:
   --bank-rates A,B,C,D     bank: observer rates in 1/m (default 3000,10000,30000,100000)
   --bank-p0 P              bank: initial covariance P0*I on the scaled theta (default 100)
   --bank-trace-max T       bank: bound on the trace of the scaled covariance (default 1e6)
+  --bw-rates A,B,C,D,E,F   bw: observer rates in 1/m
+                           (default 2000,5000,10000,20000,50000,100000)
+  --bw-rhos A,B,C,D,E,F    bw: rho of the six models in m/(N*s) (about 1/c1; default
+                           1.5e-5,2e-5,2.5e-5,3e-5,3.5e-5,4e-5)
+  --bw-eta E               bw: rate of the identifier's voltage filter in 1/s (default 200)
+  --bw-selection-time T    bw: time constant of the model selection in s (default 0.5)
+  --bw-p0 P                bw: initial covariance P0*I on the scaled theta (default 100)
+  --bw-trace-max T         bw: bound on the trace of each scaled covariance (default 1e6)
+  --v-max V                upper end of v_inverse's voltage range (default 2.25; the
+                           CSV's F_desired column, if any, is the force it inverts)
   --quiet                  no progress, no summary
   -h, --help               this text
 ";
@@ -142,14 +155,19 @@ struct Options {
 }
 
 fn parse_list4(text: &str, what: &str) -> Result<[f64; 4], String> {
+    parse_list(text, what)
+}
+
+/// A comma-separated list of exactly N numbers.
+fn parse_list<const N: usize>(text: &str, what: &str) -> Result<[f64; N], String> {
     let values: Vec<f64> = text
         .split(',')
         .map(|s| s.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| format!("{what}: `{text}` is not a list of four numbers"))?;
+        .map_err(|_| format!("{what}: `{text}` is not a list of {N} numbers"))?;
     values
         .try_into()
-        .map_err(|_| format!("{what}: `{text}` must have exactly four numbers"))
+        .map_err(|_| format!("{what}: `{text}` must have exactly {N} numbers"))
 }
 
 /// The presets by name as JSON, numbers in shortest round-trip form: the one source the Python
@@ -271,12 +289,23 @@ fn parse_args() -> Result<Options, String> {
             Long("identifier") => {
                 let name = text(&mut parser)?;
                 config.identifier_model = IdentifierModel::from_name(&name)
-                    .ok_or_else(|| format!("--identifier: `{name}` is not paper or bank"))?;
+                    .ok_or_else(|| format!("--identifier: `{name}` is not paper, bank or bw"))?;
             }
             Long("bank-rates") => {
                 config.bank.rates = parse_list4(&text(&mut parser)?, "--bank-rates")?
             }
             Long("bank-p0") => config.bank.p0 = number(&mut parser, "bank-p0")?,
+            Long("bw-rates") => config.bw.rates = parse_list(&text(&mut parser)?, "--bw-rates")?,
+            Long("bw-rhos") => config.bw.rhos = parse_list(&text(&mut parser)?, "--bw-rhos")?,
+            Long("bw-eta") => config.bw.eta = number(&mut parser, "bw-eta")?,
+            Long("bw-selection-time") => {
+                config.bw.selection_time = number(&mut parser, "bw-selection-time")?
+            }
+            Long("bw-p0") => config.bw.p0 = number(&mut parser, "bw-p0")?,
+            Long("bw-trace-max") => {
+                config.bw.covariance_trace_max = number(&mut parser, "bw-trace-max")?
+            }
+            Long("v-max") => config.v_max = number(&mut parser, "v-max")?,
             Long("bank-trace-max") => {
                 config.bank.covariance_trace_max = number(&mut parser, "bank-trace-max")?
             }
@@ -427,7 +456,7 @@ fn print_summary(
 ) -> io::Result<()> {
     let o = &row.outputs;
     writeln!(w, "{label}: t = {} s", row.time)?;
-    if sim.bank().is_none() {
+    if sim.bank().is_none() && sim.bw().is_none() {
         writeln!(
             w,
             "  theta_hat = [{:.6e}, {:.6e}, {:.6e}, {:.6e}]",
@@ -447,6 +476,26 @@ fn print_summary(
             w,
             "  observer bank: F_y = {:.1} / {:.1} / {:.1} N and c = {:.1} / {:.1} / {:.1} N s/m \
              at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
+            r0.yield_force,
+            r1.yield_force,
+            r2.yield_force,
+            r0.post_yield_damping,
+            r1.post_yield_damping,
+            r2.post_yield_damping,
+            r0.stiffness,
+            r0.force_offset
+        )?;
+    }
+    if let Some(bw) = sim.bw() {
+        let at = |v: f64| sim.sliding_at(v);
+        let (r0, r1, r2) = (at(0.0), at(1.0), at(2.25));
+        writeln!(
+            w,
+            "  Bouc-Wen bank, model {} of {} (rho = {:e} m/(N s)): F_y = {:.1} / {:.1} / {:.1} N \
+             and c = {:.1} / {:.1} / {:.1} N s/m at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
+            bw.reported + 1,
+            mrdamper::model::bw::MODELS,
+            sim.bw_rho(),
             r0.yield_force,
             r1.yield_force,
             r2.yield_force,
@@ -603,17 +652,19 @@ fn run(options: Options) -> Result<(), CliError> {
                     col("xdot", true, false),
                     col("v", true, false),
                     col(force_name, measured, true),
+                    col("F_desired", false, false),
                 ],
             )
             .map_err(|e| format!("{path}: {e}"))?;
             let c = |k: usize| table.columns[k].as_deref();
             let (time, x, xdot, v) = (c(0).unwrap(), c(1).unwrap(), c(2).unwrap(), c(3).unwrap());
-            let force = c(4);
+            let (force, desired) = (c(4), c(5));
             let inputs_at = |i: usize, _t: f64| Inputs {
                 x: x[i],
                 xdot: xdot[i],
                 v: v[i],
                 f_measured: force.map_or(0.0, |f| f[i]),
+                f_desired: desired.map_or(0.0, |f| f[i]),
             };
             let mut sim = Simulation::new(config, time[0], inputs_at(0, time[0]))
                 .map_err(|e| e.to_string())?;

@@ -58,6 +58,8 @@ pub enum Variability {
     Tunable,
     /// Continuous in time.
     Continuous,
+    /// Changes only at discrete instants (here: identifier samples).
+    Discrete,
 }
 
 impl Variability {
@@ -67,6 +69,7 @@ impl Variability {
             Variability::Fixed => "fixed",
             Variability::Tunable => "tunable",
             Variability::Continuous => "continuous",
+            Variability::Discrete => "discrete",
         }
     }
 }
@@ -82,6 +85,8 @@ pub enum InputVar {
     V,
     /// F_measured, N.
     FMeasured,
+    /// F_desired, N (only `v_inverse` uses it).
+    FDesired,
 }
 
 /// An output of `mrdamper::model::Outputs`.
@@ -125,6 +130,18 @@ pub enum OutputVar {
     FHatV0,
     /// Inverse model: ∂F̂/∂v.
     DFHatDv,
+    /// θ̂ of the Bouc-Wen bank's reported model, term 0..=22 (docs/model.md §8 order).
+    BwTheta(usize),
+    /// ρ of the reported model.
+    BwRho,
+    /// m* of the reported model (Integer).
+    BwSelected,
+    /// The voltage the identified model uses: û or v.
+    UHat,
+    /// Steady-voltage map: d²F̂/dv².
+    D2FHatDv2,
+    /// The inverse of the steady-voltage map at `F_desired`.
+    VInverse,
 }
 
 /// A field of `mrdamper::model::IdentifierSettings`.
@@ -162,6 +179,22 @@ pub enum IdentifierVar {
     BankCovarianceTraceMax,
     /// `BankSettings::theta_start[i]`.
     BankThetaStart(usize),
+    /// `BwSettings::rates[i]`.
+    BwRate(usize),
+    /// `BwSettings::rhos[i]`.
+    BwRho(usize),
+    /// `BwSettings::eta`.
+    BwEta,
+    /// `BwSettings::selection_time`.
+    BwSelectionTime,
+    /// `BwSettings::p0`.
+    BwP0,
+    /// `BwSettings::covariance_trace_max`.
+    BwCovarianceTraceMax,
+    /// `BwSettings::theta_start[i]`.
+    BwThetaStart(usize),
+    /// `Config::v_max` (tunable).
+    VMax,
 }
 
 /// What a model variable is bound to in the model.
@@ -247,7 +280,7 @@ const fn fixed(name: &'static str, v: IdentifierVar) -> Known {
 /// implements.
 /// A `static`, not a `const`: indexing a `const` array with a run-time index copies the whole
 /// array to the stack first (it was a tenth of fmi2SetReal/fmi2GetReal).
-pub static KNOWN: [Known; 104] = [
+pub static KNOWN: [Known; 173] = [
     input("x", InputVar::X),
     input("xdot", InputVar::Xdot),
     input("v", InputVar::V),
@@ -380,6 +413,89 @@ pub static KNOWN: [Known; 104] = [
     output("force_offset", OutputVar::ForceOffset),
     output("F_hat_v0", OutputVar::FHatV0),
     output("dF_hat_dv", OutputVar::DFHatDv),
+    input("F_desired", InputVar::FDesired),
+    fixed("bw_rate_1", IdentifierVar::BwRate(0)),
+    fixed("bw_rate_2", IdentifierVar::BwRate(1)),
+    fixed("bw_rate_3", IdentifierVar::BwRate(2)),
+    fixed("bw_rate_4", IdentifierVar::BwRate(3)),
+    fixed("bw_rate_5", IdentifierVar::BwRate(4)),
+    fixed("bw_rate_6", IdentifierVar::BwRate(5)),
+    fixed("bw_rho_1", IdentifierVar::BwRho(0)),
+    fixed("bw_rho_2", IdentifierVar::BwRho(1)),
+    fixed("bw_rho_3", IdentifierVar::BwRho(2)),
+    fixed("bw_rho_4", IdentifierVar::BwRho(3)),
+    fixed("bw_rho_5", IdentifierVar::BwRho(4)),
+    fixed("bw_rho_6", IdentifierVar::BwRho(5)),
+    fixed("bw_eta", IdentifierVar::BwEta),
+    fixed("bw_selection_time", IdentifierVar::BwSelectionTime),
+    fixed("bw_P0", IdentifierVar::BwP0),
+    fixed(
+        "bw_covariance_trace_max",
+        IdentifierVar::BwCovarianceTraceMax,
+    ),
+    fixed("bw_theta_start_1", IdentifierVar::BwThetaStart(0)),
+    fixed("bw_theta_start_2", IdentifierVar::BwThetaStart(1)),
+    fixed("bw_theta_start_3", IdentifierVar::BwThetaStart(2)),
+    fixed("bw_theta_start_4", IdentifierVar::BwThetaStart(3)),
+    fixed("bw_theta_start_5", IdentifierVar::BwThetaStart(4)),
+    fixed("bw_theta_start_6", IdentifierVar::BwThetaStart(5)),
+    fixed("bw_theta_start_7", IdentifierVar::BwThetaStart(6)),
+    fixed("bw_theta_start_8", IdentifierVar::BwThetaStart(7)),
+    fixed("bw_theta_start_9", IdentifierVar::BwThetaStart(8)),
+    fixed("bw_theta_start_10", IdentifierVar::BwThetaStart(9)),
+    fixed("bw_theta_start_11", IdentifierVar::BwThetaStart(10)),
+    fixed("bw_theta_start_12", IdentifierVar::BwThetaStart(11)),
+    fixed("bw_theta_start_13", IdentifierVar::BwThetaStart(12)),
+    fixed("bw_theta_start_14", IdentifierVar::BwThetaStart(13)),
+    fixed("bw_theta_start_15", IdentifierVar::BwThetaStart(14)),
+    fixed("bw_theta_start_16", IdentifierVar::BwThetaStart(15)),
+    fixed("bw_theta_start_17", IdentifierVar::BwThetaStart(16)),
+    fixed("bw_theta_start_18", IdentifierVar::BwThetaStart(17)),
+    fixed("bw_theta_start_19", IdentifierVar::BwThetaStart(18)),
+    fixed("bw_theta_start_20", IdentifierVar::BwThetaStart(19)),
+    fixed("bw_theta_start_21", IdentifierVar::BwThetaStart(20)),
+    fixed("bw_theta_start_22", IdentifierVar::BwThetaStart(21)),
+    fixed("bw_theta_start_23", IdentifierVar::BwThetaStart(22)),
+    param(
+        "v_max",
+        VarType::Real,
+        Variability::Tunable,
+        Binding::Identifier(IdentifierVar::VMax),
+    ),
+    output("bw_theta_1", OutputVar::BwTheta(0)),
+    output("bw_theta_2", OutputVar::BwTheta(1)),
+    output("bw_theta_3", OutputVar::BwTheta(2)),
+    output("bw_theta_4", OutputVar::BwTheta(3)),
+    output("bw_theta_5", OutputVar::BwTheta(4)),
+    output("bw_theta_6", OutputVar::BwTheta(5)),
+    output("bw_theta_7", OutputVar::BwTheta(6)),
+    output("bw_theta_8", OutputVar::BwTheta(7)),
+    output("bw_theta_9", OutputVar::BwTheta(8)),
+    output("bw_theta_10", OutputVar::BwTheta(9)),
+    output("bw_theta_11", OutputVar::BwTheta(10)),
+    output("bw_theta_12", OutputVar::BwTheta(11)),
+    output("bw_theta_13", OutputVar::BwTheta(12)),
+    output("bw_theta_14", OutputVar::BwTheta(13)),
+    output("bw_theta_15", OutputVar::BwTheta(14)),
+    output("bw_theta_16", OutputVar::BwTheta(15)),
+    output("bw_theta_17", OutputVar::BwTheta(16)),
+    output("bw_theta_18", OutputVar::BwTheta(17)),
+    output("bw_theta_19", OutputVar::BwTheta(18)),
+    output("bw_theta_20", OutputVar::BwTheta(19)),
+    output("bw_theta_21", OutputVar::BwTheta(20)),
+    output("bw_theta_22", OutputVar::BwTheta(21)),
+    output("bw_theta_23", OutputVar::BwTheta(22)),
+    output("bw_rho", OutputVar::BwRho),
+    Known {
+        name: "bw_selected",
+        ty: VarType::Integer,
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        binding: Binding::Output(OutputVar::BwSelected),
+    },
+    output("u_hat", OutputVar::UHat),
+    output("d2F_hat_dv2", OutputVar::D2FHatDv2),
+    output("v_inverse", OutputVar::VInverse),
 ];
 
 /// Log category: mode changes, effective settings, FMU-state operations.

@@ -2,7 +2,7 @@
 //! communication step: Eqs. (1a), (1b), (3) and (12), with the inputs extended from the
 //! segment start as docs/model.md §4 prescribes (x = x0 + ẋ0·τ + ½ẍ·τ², ẋ = ẋ0 + ẍ·τ, v linear).
 
-use super::identifier::{Identifier, IdentifierSettings};
+use super::identify::paper::{Identifier, IdentifierSettings};
 use super::integrator::OdeSystem;
 use super::params::PlantParameters;
 use super::plant::VoltageRamp;

@@ -25,6 +25,7 @@ pub mod paper_exp1 {
             xdot: AMPLITUDE * OMEGA * (OMEGA * t).cos(),
             v: (VOLTAGE_OMEGA * t).sin().abs(),
             f_measured: 0.0,
+            f_desired: 0.0,
         }
     }
 }
@@ -59,6 +60,7 @@ pub mod paper_exp2 {
             xdot: AMPLITUDE * OMEGA * (OMEGA * t).cos(),
             v: VOLTAGES[segment(t)],
             f_measured: 0.0,
+            f_desired: 0.0,
         }
     }
 }
@@ -112,6 +114,7 @@ pub mod broadband {
             xdot,
             v: voltage(t),
             f_measured: 0.0,
+            f_desired: 0.0,
         }
     }
 }
@@ -201,12 +204,18 @@ pub fn paper_exp2_config(config: Config, theta: [f64; 4]) -> Config {
     c
 }
 
-/// The configuration of experiment 2 for either identifier model: `config` with the θ̂ of
-/// `identified` (the outputs at the end of experiment 1: θ̂ of the paper's model and the
-/// bank's) as start values and identification off.
+/// The configuration of experiment 2 for any identifier model: `config` with the θ̂ of
+/// `identified` (the outputs at the end of experiment 1: θ̂ of the paper's model, the bank's
+/// and the Bouc-Wen bank's reported model) as start values and identification off. The
+/// Bouc-Wen bank's θ̂(0) is the same for all its models and a frozen bank keeps its selection
+/// (model 1), so every model gets the reported model's ρ: the frozen bank is that model.
 pub fn frozen_config(config: Config, identified: &Outputs) -> Config {
     let mut c = paper_exp2_config(config, identified.theta);
     c.bank.theta_start = identified.bank_theta;
+    c.bw.theta_start = identified.bw_theta;
+    if identified.bw_rho > 0.0 {
+        c.bw.rhos = [identified.bw_rho; crate::model::bw::MODELS];
+    }
     c
 }
 

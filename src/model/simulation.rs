@@ -1,10 +1,12 @@
 //! The simulation: plant + identifier advanced by communication steps with the co-simulation
 //! semantics of docs/model.md §4. This is the one code path of the CLI, the Rust API and the FMU.
 
-use super::bank::{
-    BankIdentifier, BankRecovered, BankSettings, IdentifierModel, InverseModel, TERMS,
+use super::identify::bank::{BankIdentifier, BankSettings, TERMS};
+use super::identify::bw::{self, BwIdentifier, BwSettings};
+use super::identify::paper::{
+    check_forgetting_factor, ForceSource, Identifier, IdentifierSettings,
 };
-use super::identifier::{check_forgetting_factor, ForceSource, Identifier, IdentifierSettings};
+use super::identify::{IdentifierModel, Running, Settings, SlidingValues, SteadyMap};
 use super::integrator::{Dopri5, IntegrationError, IntegratorStats};
 use super::params::{check, ParameterError, PlantParameters};
 use super::plant::{PlantState, VoltageRamp};
@@ -30,6 +32,29 @@ pub struct Inputs {
     pub v: f64,
     /// F_measured, N: the identifier's target when the source is [`ForceSource::Measured`].
     pub f_measured: f64,
+    /// F_desired, N: the force a controller wants; only `v_inverse` uses it (docs/model.md §8).
+    pub f_desired: f64,
+}
+
+/// The shape of [`Inputs`] in FMU-state formats 1 and 2 (before `F_desired`).
+#[derive(Clone, Copy, Deserialize)]
+pub(crate) struct InputsV2 {
+    x: f64,
+    xdot: f64,
+    v: f64,
+    f_measured: f64,
+}
+
+impl From<InputsV2> for Inputs {
+    fn from(i: InputsV2) -> Self {
+        Inputs {
+            x: i.x,
+            xdot: i.xdot,
+            v: i.v,
+            f_measured: i.f_measured,
+            f_desired: 0.0,
+        }
+    }
 }
 
 /// First time derivatives of the inputs for the next step (`fmi2SetRealInputDerivatives`,
@@ -66,6 +91,39 @@ pub struct Config {
     pub identifier_model: IdentifierModel,
     /// The observer bank's settings (docs/model.md §7), used when `identifier_model` is the bank.
     pub bank: BankSettings,
+    /// The Bouc-Wen bank's settings (docs/model.md §8), used when `identifier_model` is it.
+    pub bw: BwSettings,
+    /// Upper end of `v_inverse`'s range, V (tunable).
+    pub v_max: f64,
+}
+
+/// Default of [`Config::v_max`]: the highest voltage of the paper's experiments.
+pub const V_MAX_DEFAULT: f64 = 2.25;
+
+/// The shape of [`Config`] in FMU-state format version 2 (before the Bouc-Wen bank): such
+/// states decode with the Bouc-Wen bank's defaults.
+#[derive(Deserialize)]
+pub(crate) struct ConfigV2 {
+    plant: PlantParameters,
+    identifier: IdentifierSettings,
+    tolerance: f64,
+    method: Method,
+    identifier_model: IdentifierModel,
+    bank: BankSettings,
+}
+
+impl From<ConfigV2> for Config {
+    fn from(c: ConfigV2) -> Self {
+        Config {
+            plant: c.plant,
+            identifier: c.identifier,
+            tolerance: c.tolerance,
+            method: c.method,
+            identifier_model: c.identifier_model,
+            bank: c.bank,
+            ..Config::default()
+        }
+    }
 }
 
 /// The shape of [`Config`] in FMU-state format version 1 (before the observer bank): such
@@ -85,8 +143,7 @@ impl From<ConfigV1> for Config {
             identifier: c.identifier,
             tolerance: c.tolerance,
             method: c.method,
-            identifier_model: IdentifierModel::Paper,
-            bank: BankSettings::default(),
+            ..Config::default()
         }
     }
 }
@@ -128,16 +185,37 @@ impl Default for Config {
             method: Method::default(),
             identifier_model: IdentifierModel::default(),
             bank: BankSettings::default(),
+            bw: BwSettings::default(),
+            v_max: V_MAX_DEFAULT,
         }
     }
 }
 
+/// v_max must be finite and ≥ 0 (also checked when it is tuned during a run).
+pub(crate) fn check_v_max(v_max: f64) -> Result<(), ParameterError> {
+    check("v_max", v_max, ">= 0 and finite", |v| {
+        v >= 0.0 && v <= f64::MAX
+    })
+}
+
 impl Config {
+    /// The settings of every identifier, for [`Running`]'s methods.
+    #[inline(always)]
+    pub(crate) fn identifiers(&self) -> Settings<'_> {
+        Settings {
+            shared: &self.identifier,
+            bank: &self.bank,
+            bw: &self.bw,
+        }
+    }
+
     /// Validates every parameter; the error names the first bad one and its valid range.
     pub fn validate(&self) -> Result<(), ParameterError> {
         self.plant.validate()?;
         self.identifier.validate()?;
         self.bank.validate()?;
+        self.bw.validate()?;
+        check_v_max(self.v_max)?;
         check("tolerance", self.tolerance, "in [1e-14, 1e-2]", |v| {
             (1e-14..=1e-2).contains(&v)
         })
@@ -185,10 +263,26 @@ pub struct Outputs {
     pub f_hat_v0: f64,
     /// ∂F̂/∂v at the same point, N/V.
     pub df_hat_dv: f64,
+    /// The Bouc-Wen bank's θ̂ of the reported model in physical units, docs/model.md §8 order
+    /// (0 for the other models).
+    pub bw_theta: [f64; bw::TERMS],
+    /// ρ of the reported model, m/(N·s) (0 for the other models).
+    pub bw_rho: f64,
+    /// Index m* of the reported model, 1-based (0 for the other models).
+    pub bw_selected: i32,
+    /// The voltage the identified model uses at the next sample, V: û (Bouc-Wen bank) or v.
+    pub u_hat: f64,
+    /// d²F̂_ss/dv², N/V² (0 for models 1 and 2).
+    pub d2f_hat_dv2: f64,
+    /// The voltage in [0, v_max] whose steady force is nearest `F_desired` (docs/model.md §8).
+    pub v_inverse: f64,
 }
 
 /// Number of outputs of docs/interface.md.
-pub const OUTPUT_COUNT: usize = 15 + TERMS + 6;
+pub const OUTPUT_COUNT: usize = 15 + TERMS + 6 + bw::TERMS + 5;
+
+/// Where the outputs after the observer bank's start in [`Outputs::values`].
+const BW_OUTPUTS: usize = 15 + TERMS + 6;
 
 impl Outputs {
     /// The interface names of the outputs, in the order of [`Outputs::values`] (the order of
@@ -235,6 +329,34 @@ impl Outputs {
         "force_offset",
         "F_hat_v0",
         "dF_hat_dv",
+        "bw_theta_1",
+        "bw_theta_2",
+        "bw_theta_3",
+        "bw_theta_4",
+        "bw_theta_5",
+        "bw_theta_6",
+        "bw_theta_7",
+        "bw_theta_8",
+        "bw_theta_9",
+        "bw_theta_10",
+        "bw_theta_11",
+        "bw_theta_12",
+        "bw_theta_13",
+        "bw_theta_14",
+        "bw_theta_15",
+        "bw_theta_16",
+        "bw_theta_17",
+        "bw_theta_18",
+        "bw_theta_19",
+        "bw_theta_20",
+        "bw_theta_21",
+        "bw_theta_22",
+        "bw_theta_23",
+        "bw_rho",
+        "bw_selected",
+        "u_hat",
+        "d2F_hat_dv2",
+        "v_inverse",
     ];
 
     /// Every output, in the order of [`Outputs::NAMES`].
@@ -258,13 +380,21 @@ impl Outputs {
             self.u,
         ]);
         v[15..15 + TERMS].copy_from_slice(&self.bank_theta);
-        v[15 + TERMS..].copy_from_slice(&[
+        v[15 + TERMS..BW_OUTPUTS].copy_from_slice(&[
             self.yield_force,
             self.post_yield_damping,
             self.stiffness_hat,
             self.force_offset,
             self.f_hat_v0,
             self.df_hat_dv,
+        ]);
+        v[BW_OUTPUTS..BW_OUTPUTS + bw::TERMS].copy_from_slice(&self.bw_theta);
+        v[BW_OUTPUTS + bw::TERMS..].copy_from_slice(&[
+            self.bw_rho,
+            f64::from(self.bw_selected),
+            self.u_hat,
+            self.d2f_hat_dv2,
+            self.v_inverse,
         ]);
         v
     }
@@ -298,6 +428,12 @@ impl Default for Outputs {
             force_offset: 0.0,
             f_hat_v0: 0.0,
             df_hat_dv: 0.0,
+            bw_theta: [0.0; bw::TERMS],
+            bw_rho: 0.0,
+            bw_selected: 0,
+            u_hat: 0.0,
+            d2f_hat_dv2: 0.0,
+            v_inverse: 0.0,
         }
     }
 }
@@ -457,13 +593,17 @@ impl ErrorWindow {
 pub struct Simulation {
     config: Config,
     run: Run,
-    /// The observer bank's state, present exactly when the configuration selects it. Kept
-    /// apart from [`Run`] so that the per-step rollback copy of a paper-identifier run stays
-    /// small (the bank's covariance alone is 3.2 kB).
-    bank: Option<BankIdentifier>,
+    /// The running identifier's state beyond the paper's (the banks'), exactly the variant of
+    /// the configuration's model. Kept apart from [`Run`] so that the per-step rollback copy
+    /// of a paper-identifier run stays small (the bank's covariance alone is 3.2 kB, the
+    /// Bouc-Wen bank's 25 kB).
+    model: Running,
+    /// Room for the Bouc-Wen bank's rollback copy in the rare steps that need one.
+    #[serde(skip)]
+    rollback: Rollback,
 }
 
-/// What a step changes, but the bank's state: the per-step rollback copy. Serialized as if its
+/// What a step changes, but the banks' states: the per-step rollback copy. Serialized as if its
 /// fields were [`Simulation`]'s (postcard writes a nested struct's fields in line).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Run {
@@ -484,13 +624,125 @@ struct Run {
     sample_voltage: Option<f64>,
 }
 
+/// A copy of the Bouc-Wen bank's state, for a step whose samples cannot all wait for the end
+/// of its plant integration (more than [`PENDING_SAMPLES`] of them): allocated the first time
+/// one is needed. Not part of the state: equal to any other, and cloned empty.
+#[derive(Debug, Default)]
+struct Rollback(Option<Box<BwIdentifier>>);
+
+impl Clone for Rollback {
+    fn clone(&self) -> Self {
+        Rollback(None)
+    }
+}
+
+impl PartialEq for Rollback {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// The Bouc-Wen bank's samples of a step wait for the step's plant integration to succeed
+/// (its identifier does not feed back into the plant): on a failed step nothing was changed,
+/// without copying 25 kB of state per step. This many fit; a step with more (a step longer
+/// than 16 sample periods) takes a copy of the bank first.
+pub const PENDING_SAMPLES: usize = 16;
+
+/// One sample of the Bouc-Wen bank, waiting for the end of the step's plant integration.
+#[derive(Clone, Copy, Default)]
+struct PendingSample {
+    t_sample: f64,
+    x: f64,
+    xdot: f64,
+    v: f64,
+    target: f64,
+}
+
+/// The samples of the current step that wait (see [`PENDING_SAMPLES`]).
+struct Pending {
+    samples: [PendingSample; PENDING_SAMPLES],
+    count: usize,
+    /// Whether the bank was copied into the rollback before samples were applied in the step.
+    copied: bool,
+}
+
+impl Pending {
+    fn new() -> Self {
+        Pending {
+            samples: [PendingSample::default(); PENDING_SAMPLES],
+            count: 0,
+            copied: false,
+        }
+    }
+}
+
+/// The shape of [`Run`] in FMU-state formats 1 and 2 (`Inputs` without `F_desired`).
+#[derive(Deserialize)]
+pub(crate) struct RunV2 {
+    t_start: f64,
+    time: f64,
+    inputs: InputsV2,
+    derivatives: InputDerivatives,
+    plant: PlantState,
+    identifier: Identifier,
+    next_sample: u64,
+    integrator: PlantIntegrator,
+    stats: IntegratorStats,
+    warnings: Warnings,
+    negative_voltage_reported: bool,
+    error_window: Option<ErrorWindow>,
+    sample_voltage: Option<f64>,
+}
+
+impl From<RunV2> for Run {
+    fn from(r: RunV2) -> Self {
+        Run {
+            t_start: r.t_start,
+            time: r.time,
+            inputs: r.inputs.into(),
+            derivatives: r.derivatives,
+            plant: r.plant,
+            identifier: r.identifier,
+            next_sample: r.next_sample,
+            integrator: r.integrator,
+            stats: r.stats,
+            warnings: r.warnings,
+            negative_voltage_reported: r.negative_voltage_reported,
+            error_window: r.error_window,
+            sample_voltage: r.sample_voltage,
+        }
+    }
+}
+
+/// The shape of [`Simulation`] in FMU-state format version 2 (before the Bouc-Wen bank).
+#[derive(Deserialize)]
+pub(crate) struct SimulationV2 {
+    config: ConfigV2,
+    run: RunV2,
+    bank: Option<BankIdentifier>,
+}
+
+impl From<SimulationV2> for Simulation {
+    fn from(s: SimulationV2) -> Self {
+        Simulation {
+            config: s.config.into(),
+            run: s.run.into(),
+            model: match s.bank {
+                Some(bank) => Running::Bank(bank),
+                None => Running::Paper,
+            },
+            rollback: Rollback::default(),
+        }
+    }
+}
+
 /// The shape of [`Simulation`] in FMU-state format version 1 (before the observer bank).
 #[derive(Deserialize)]
 pub(crate) struct SimulationV1 {
     config: ConfigV1,
     t_start: f64,
     time: f64,
-    inputs: Inputs,
+    inputs: InputsV2,
     derivatives: InputDerivatives,
     plant: PlantState,
     identifier: Identifier,
@@ -511,7 +763,7 @@ impl From<SimulationV1> for Simulation {
         let run = Run {
             t_start: s.t_start,
             time: s.time,
-            inputs: s.inputs,
+            inputs: s.inputs.into(),
             derivatives: s.derivatives,
             plant: s.plant,
             identifier: s.identifier,
@@ -526,7 +778,8 @@ impl From<SimulationV1> for Simulation {
         Simulation {
             config: s.config.into(),
             run,
-            bank: None,
+            model: Running::Paper,
+            rollback: Rollback::default(),
         }
     }
 }
@@ -616,11 +869,16 @@ impl Simulation {
             error_window: None,
             sample_voltage: None,
         };
+        let model = Running::new(config.identifier_model, config.identifiers());
+        let rollback = Rollback(match &model {
+            Running::BoucWen(bw) => Some(bw.clone()),
+            _ => None,
+        });
         let mut sim = Simulation {
             config,
             run,
-            bank: (config.identifier_model == IdentifierModel::Bank)
-                .then(|| BankIdentifier::new(&config.bank)),
+            model,
+            rollback,
         };
         sim.set_inputs(inputs)?;
         sim.run.plant = PlantState::initial(inputs.x);
@@ -653,47 +911,48 @@ impl Simulation {
         self.run.plant
     }
 
-    /// The paper identifier's state (θ̂, P, ẑ, …); at its start values when the bank runs.
+    /// The paper identifier's state (θ̂, P, ẑ, …); at its start values when another model runs.
     pub fn identifier(&self) -> &Identifier {
         &self.run.identifier
     }
 
     /// The observer bank's state, when the configuration selects it (docs/model.md §7).
     pub fn bank(&self) -> Option<&BankIdentifier> {
-        self.bank.as_ref()
+        match &self.model {
+            Running::Bank(b) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// The Bouc-Wen bank's state, when the configuration selects it (docs/model.md §8).
+    pub fn bw(&self) -> Option<&BwIdentifier> {
+        match &self.model {
+            Running::BoucWen(b) => Some(b),
+            _ => None,
+        }
     }
 
     /// F̂ of the running identifier at the latest sample (a-priori prediction), N.
     #[inline]
     pub fn f_hat(&self) -> f64 {
-        self.bank
-            .as_ref()
-            .map_or(self.run.identifier.f_hat, |b| b.f_hat)
+        self.model.f_hat(&self.run.identifier)
     }
 
     /// Target minus F̂ of the running identifier at the latest sample, N.
     #[inline]
     pub fn f_error(&self) -> f64 {
-        self.bank
-            .as_ref()
-            .map_or(self.run.identifier.f_error, |b| b.f_error)
+        self.model.f_error(&self.run.identifier)
     }
 
     /// The running identifier's samples: (processed, skipped, in the dead zone).
     pub fn sample_counts(&self) -> (u64, u64, u64) {
-        match &self.bank {
-            Some(b) => (b.samples, b.skipped_samples, b.dead_zone_samples),
-            None => {
-                let id = &self.run.identifier;
-                (id.samples, id.skipped_samples, id.dead_zone_samples)
-            }
-        }
+        self.model.sample_counts(&self.run.identifier)
     }
 
     /// The bank's θ̂ in physical units (docs/model.md §7 order; θ̂(0) before the first sample),
-    /// `None` with the paper's identifier.
+    /// `None` with the other identifiers.
     pub fn bank_theta(&self) -> Option<[f64; TERMS]> {
-        let bank = self.bank.as_ref()?;
+        let bank = self.bank()?;
         Some(if bank.samples == 0 {
             self.config.bank.theta_start
         } else {
@@ -701,14 +960,45 @@ impl Simulation {
         })
     }
 
-    /// Term `i` of [`Simulation::bank_theta`] alone (0 with the paper's identifier).
+    /// Term `i` of [`Simulation::bank_theta`] alone (0 with the other identifiers).
     #[inline]
     pub fn bank_theta_term(&self, i: usize) -> f64 {
-        match &self.bank {
-            None => 0.0,
-            Some(bank) if bank.samples == 0 => self.config.bank.theta_start[i],
-            Some(bank) => bank.theta_term(&self.config.bank, i),
+        match &self.model {
+            Running::Bank(bank) if bank.samples == 0 => self.config.bank.theta_start[i],
+            Running::Bank(bank) => bank.theta_term(&self.config.bank, i),
+            _ => 0.0,
         }
+    }
+
+    /// The Bouc-Wen bank's θ̂ of the reported model in physical units (docs/model.md §8 order;
+    /// θ̂(0) before the first sample), `None` with the other identifiers.
+    pub fn bw_theta(&self) -> Option<[f64; bw::TERMS]> {
+        let b = self.bw()?;
+        Some(std::array::from_fn(|i| self.bw_theta_term(b, i)))
+    }
+
+    /// Term `i` of [`Simulation::bw_theta`] alone (0 with the other identifiers).
+    #[inline]
+    pub fn bw_theta_of(&self, i: usize) -> f64 {
+        self.bw().map_or(0.0, |b| self.bw_theta_term(b, i))
+    }
+
+    fn bw_theta_term(&self, b: &BwIdentifier, i: usize) -> f64 {
+        if b.samples == 0 {
+            self.config.bw.theta_start[i]
+        } else {
+            b.theta_term(b.reported, i)
+        }
+    }
+
+    /// ρ of the Bouc-Wen bank's reported model, m/(N·s) (0 with the other identifiers).
+    pub fn bw_rho(&self) -> f64 {
+        self.bw().map_or(0.0, |b| self.config.bw.rhos[b.reported])
+    }
+
+    /// The Bouc-Wen bank's reported model m*, 1-based (0 with the other identifiers).
+    pub fn bw_selected(&self) -> i32 {
+        self.bw().map_or(0, |b| b.reported as i32 + 1)
     }
 
     /// The voltage of the latest identifier sample (non-negative), `None` before the first.
@@ -716,31 +1006,67 @@ impl Simulation {
         self.run.sample_voltage
     }
 
-    /// The inverse model at the current inputs x, ẋ, the observer state(s) at the current
-    /// time and the latest θ̂ (docs/model.md §7): F̂(v) = F̂_0 + (∂F̂/∂v)·v is the prediction the
-    /// next sample makes when it falls at the current time.
+    /// The steady-voltage map (docs/model.md §8) at the current inputs x, ẋ, the observer
+    /// state(s) at the current time and the latest θ̂: F̂_ss([`Simulation::u_hat`]) is the
+    /// prediction the next sample makes when it falls at the current time.
     #[inline]
-    pub fn inverse_model(&self) -> InverseModel {
+    pub fn steady_map(&self) -> SteadyMap {
         let i = &self.run.inputs;
-        match &self.bank {
-            Some(b) => b.inverse_model(&self.config.bank, i.x, i.xdot),
-            None => self.run.identifier.inverse_model(i.xdot),
+        self.model
+            .steady_map(&self.run.identifier, self.config.identifiers(), i.x, i.xdot)
+    }
+
+    /// The earlier name of [`Simulation::steady_map`] (models 1 and 2: F̂ affine in v).
+    #[inline]
+    pub fn inverse_model(&self) -> SteadyMap {
+        self.steady_map()
+    }
+
+    /// The voltage the identified model uses at the next sample: û for the Bouc-Wen bank, the
+    /// current input v (non-negative) for the others.
+    #[inline]
+    pub fn u_hat(&self) -> f64 {
+        self.model.u_hat(self.run.inputs.v)
+    }
+
+    /// The force the identifier fits at the current point: the plant's F (Eq. 1c) or the
+    /// `F_measured` input.
+    pub fn fitted_force(&self) -> f64 {
+        match self.config.identifier.source {
+            ForceSource::Plant => self.force(),
+            ForceSource::Measured => self.run.inputs.f_measured,
         }
     }
 
+    /// `v_inverse` (docs/model.md §8): the voltage in [0, v_max] whose steady force is nearest
+    /// the `F_desired` input, with the clipped-optimal fallback where the map is flat.
+    pub fn v_inverse(&self) -> f64 {
+        self.steady_map().v_inverse(
+            self.run.inputs.f_desired,
+            self.config.v_max,
+            self.fitted_force(),
+        )
+    }
+
     /// Steady-sliding yield force, post-yield damping, stiffness and offset of the running
-    /// identifier's model at the latest sample's voltage (all 0 before the first sample).
-    pub fn recovered_sliding(&self) -> BankRecovered {
+    /// identifier's model at the latest sample's voltage as the model used it (v, or û for the
+    /// Bouc-Wen bank; all 0 before the first sample).
+    pub fn recovered_sliding(&self) -> SlidingValues {
         let Some(v) = self.run.sample_voltage else {
-            return BankRecovered::default();
+            return SlidingValues::default();
         };
-        match &self.bank {
-            Some(b) => b.recovered(&self.config.bank, v),
-            None => self
-                .run
-                .identifier
-                .sliding_limits(&self.config.identifier, v),
-        }
+        self.model.sliding(
+            &self.run.identifier,
+            self.config.identifiers(),
+            self.model.model_voltage(v),
+        )
+    }
+
+    /// The sliding quantities of the running model at a voltage of the caller's (the recovered
+    /// F_y(v) and c(v) of docs/model.md §7-8 as curves).
+    pub fn sliding_at(&self, v: f64) -> SlidingValues {
+        self.model
+            .sliding(&self.run.identifier, self.config.identifiers(), v)
     }
 
     /// Work done by the plant integrator so far.
@@ -756,6 +1082,7 @@ impl Simulation {
             && inputs.xdot.abs() <= INPUT_LIMIT
             && inputs.v.abs() <= INPUT_LIMIT
             && (inputs.f_measured.abs() <= INPUT_LIMIT || inputs.f_measured.is_nan())
+            && inputs.f_desired.abs() <= INPUT_LIMIT
     }
 
     /// Which input a step would carry out of range: the one [`Simulation::input_error`]
@@ -774,7 +1101,12 @@ impl Simulation {
     /// What is wrong with inputs that [`Simulation::set_inputs`] refuses.
     #[cold]
     fn input_error(inputs: Inputs) -> SimulationError {
-        for (name, value) in [("x", inputs.x), ("xdot", inputs.xdot), ("v", inputs.v)] {
+        for (name, value) in [
+            ("x", inputs.x),
+            ("xdot", inputs.xdot),
+            ("v", inputs.v),
+            ("F_desired", inputs.f_desired),
+        ] {
             if !value.is_finite() {
                 return SimulationError::NonFiniteInput { name, value };
             }
@@ -784,6 +1116,7 @@ impl Simulation {
             ("xdot", inputs.xdot),
             ("v", inputs.v),
             ("F_measured", inputs.f_measured),
+            ("F_desired", inputs.f_desired),
         ] {
             if value.abs() > INPUT_LIMIT {
                 return SimulationError::InputOutOfRange { name, value };
@@ -792,7 +1125,7 @@ impl Simulation {
         unreachable!("input_error is called for unacceptable inputs only")
     }
 
-    /// Sets the inputs for the current communication point. x, ẋ and v must be finite; a
+    /// Sets the inputs for the current communication point. x, ẋ, v and F_desired must be finite; a
     /// non-finite `F_measured` is a dropout: those samples are skipped (and reported). Every
     /// input must lie within ±[`INPUT_LIMIT`].
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), SimulationError> {
@@ -842,6 +1175,13 @@ impl Simulation {
         Ok(())
     }
 
+    /// Tunable: the upper end of `v_inverse`'s range, V (≥ 0).
+    pub fn set_v_max(&mut self, v_max: f64) -> Result<(), SimulationError> {
+        check_v_max(v_max)?;
+        self.config.v_max = v_max;
+        Ok(())
+    }
+
     /// Starts accumulating the a-priori force error of samples with time in [from, to].
     pub fn track_error(&mut self, from: f64, to: f64) {
         self.run.error_window = Some(ErrorWindow::new(from, to));
@@ -870,14 +1210,11 @@ impl Simulation {
         if !(next >= self.run.time - slack && next < self.run.time + ts + slack) {
             return bad("the next identifier sample is not the first at or after the time");
         }
-        let bank_selected = self.config.identifier_model == IdentifierModel::Bank;
-        match &self.bank {
-            Some(bank) if bank_selected && !bank.is_consistent() => {
-                return bad("the observer bank's state is not finite or its covariance not symmetric with a positive diagonal")
-            }
-            Some(_) if bank_selected => {}
-            None if !bank_selected => {}
-            _ => return bad("the observer bank's state does not match identifier_model"),
+        if self.model.model() != self.config.identifier_model {
+            return bad("the identifier's state does not match identifier_model");
+        }
+        if !self.model.is_consistent() {
+            return bad("the observer bank's state is not finite, or its covariance not symmetric with a positive diagonal");
         }
         if !self
             .run
@@ -928,7 +1265,7 @@ impl Simulation {
         let id = &self.run.identifier;
         let r = &id.recovered;
         let sliding = self.recovered_sliding();
-        let inverse = self.inverse_model();
+        let inverse = self.steady_map();
         Outputs {
             f: self.force(),
             f_hat: self.f_hat(),
@@ -949,6 +1286,12 @@ impl Simulation {
             force_offset: sliding.force_offset,
             f_hat_v0: inverse.f_hat_v0,
             df_hat_dv: inverse.df_hat_dv,
+            bw_theta: self.bw_theta().unwrap_or([0.0; bw::TERMS]),
+            bw_rho: self.bw_rho(),
+            bw_selected: self.bw_selected(),
+            u_hat: self.u_hat(),
+            d2f_hat_dv2: inverse.d2f_hat_dv2,
+            v_inverse: self.v_inverse(),
         }
     }
 
@@ -975,15 +1318,27 @@ impl Simulation {
             return Err(Self::extrapolation_error(end, h));
         }
         // On error nothing changes: the run is restored from a copy, and the bank (3.2 kB of
-        // covariance) is copied only when it runs (`Copy`: one memcpy; `self.bank` itself would
-        // copy the whole 3.4 kB Option even when it is None).
+        // covariance) is copied only when it runs (`Copy`: one memcpy). The Bouc-Wen bank's
+        // samples wait for the plant instead (`Pending`), and it is copied only in a step with
+        // more samples than fit.
         let before = self.run.clone();
-        let bank_before = self.bank.as_ref().copied();
-        match self.step_unchecked(h, end) {
-            Ok(()) => Ok(()),
+        let bank_before = match &self.model {
+            Running::Bank(b) => Some(*b),
+            _ => None,
+        };
+        let mut pending = Pending::new();
+        match self.step_unchecked(h, end, &mut pending) {
+            Ok(()) => {
+                self.apply_pending(&mut pending);
+                Ok(())
+            }
             Err(e) => {
                 self.run = before;
-                self.bank = bank_before;
+                match (&mut self.model, bank_before, &self.rollback.0) {
+                    (Running::Bank(b), Some(saved), _) => *b = saved,
+                    (Running::BoucWen(b), _, Some(saved)) if pending.copied => **b = **saved,
+                    _ => {}
+                }
                 Err(e)
             }
         }
@@ -1015,7 +1370,12 @@ impl Simulation {
 
     /// [`Simulation::step`] after its checks; `end` are the inputs extended to t + h.
     #[inline(always)]
-    fn step_unchecked(&mut self, h: f64, end: Inputs) -> Result<(), SimulationError> {
+    fn step_unchecked(
+        &mut self,
+        h: f64,
+        end: Inputs,
+        pending: &mut Pending,
+    ) -> Result<(), SimulationError> {
         let t0 = self.run.time;
         let t_end = t0 + h;
         let ts = self.config.identifier.sample_period;
@@ -1039,7 +1399,7 @@ impl Simulation {
             let tau_sample = (t_sample - t0).clamp(tau, h);
             self.advance(tau, tau_sample)?;
             tau = tau_sample;
-            self.sample(tau, t_sample);
+            self.sample(tau, t_sample, pending);
             self.run.next_sample += 1;
         }
         self.advance(tau, h)?;
@@ -1058,11 +1418,14 @@ impl Simulation {
             xdot: i.xdot + d.xdot * tau,
             v: i.v + d.v * tau,
             f_measured: i.f_measured + d.f_measured * tau,
+            f_desired: i.f_desired,
         }
     }
 
-    /// One identifier sample at τ into the step (docs/model.md §3).
-    fn sample(&mut self, tau: f64, t_sample: f64) {
+    /// One identifier sample at τ into the step (docs/model.md §3): its inputs and the force it
+    /// fits. The Bouc-Wen bank's waits in `pending` for the end of the step's plant
+    /// integration (see [`PENDING_SAMPLES`]); the others are applied at once.
+    fn sample(&mut self, tau: f64, t_sample: f64, pending: &mut Pending) {
         let inputs = self.inputs_at(tau);
         let v = inputs.v.max(0.0);
         let target = match self.config.identifier.source {
@@ -1073,24 +1436,54 @@ impl Simulation {
             ForceSource::Measured => inputs.f_measured,
         };
         self.run.sample_voltage = Some(v);
-        let error = match &mut self.bank {
-            None => {
-                let skipped_before = self.run.identifier.skipped_samples;
-                self.run
-                    .identifier
-                    .sample(&self.config.identifier, inputs.xdot, v, target);
-                self.run.warnings.skipped_samples +=
-                    self.run.identifier.skipped_samples - skipped_before;
-                self.run.identifier.f_error
+        if let Running::BoucWen(bw) = &self.model {
+            if pending.count == PENDING_SAMPLES {
+                // Full: the waiting samples are applied now, the bank copied first (once per
+                // step) so that a later failure in this step can still undo them.
+                if !pending.copied {
+                    match &mut self.rollback.0 {
+                        Some(saved) => **saved = **bw,
+                        None => self.rollback.0 = Some(bw.clone()),
+                    }
+                    pending.copied = true;
+                }
+                self.apply_pending(pending);
             }
-            Some(bank) => {
-                let skipped_before = bank.skipped_samples;
-                let c = &self.config;
-                bank.sample(&c.identifier, &c.bank, inputs.x, inputs.xdot, v, target);
-                self.run.warnings.skipped_samples += bank.skipped_samples - skipped_before;
-                bank.f_error
-            }
-        };
+            pending.samples[pending.count] = PendingSample {
+                t_sample,
+                x: inputs.x,
+                xdot: inputs.xdot,
+                v,
+                target,
+            };
+            pending.count += 1;
+            return;
+        }
+        self.identify(t_sample, inputs.x, inputs.xdot, v, target);
+    }
+
+    /// Applies the Bouc-Wen bank's waiting samples in order.
+    fn apply_pending(&mut self, pending: &mut Pending) {
+        for k in 0..pending.count {
+            let s = pending.samples[k];
+            self.identify(s.t_sample, s.x, s.xdot, s.v, s.target);
+        }
+        pending.count = 0;
+    }
+
+    /// The running identifier's sample with these inputs and target, and its bookkeeping
+    /// (skipped samples, the NRMSE window).
+    #[inline(always)]
+    fn identify(&mut self, t_sample: f64, x: f64, xdot: f64, v: f64, target: f64) {
+        let (error, skipped) = self.model.sample(
+            &mut self.run.identifier,
+            self.config.identifiers(),
+            x,
+            xdot,
+            v,
+            target,
+        );
+        self.run.warnings.skipped_samples += skipped;
         if let Some(w) = &mut self.run.error_window {
             if t_sample >= w.from && t_sample <= w.to && target.is_finite() {
                 w.sum_squared_error += error * error;
@@ -1139,7 +1532,8 @@ impl Simulation {
         };
         let stats = &mut self.run.stats;
         let method = self.config.method;
-        if self.bank.is_some() || self.run.derivatives.is_zero() {
+        let paper = matches!(self.model, Running::Paper);
+        if !paper || self.run.derivatives.is_zero() {
             let mut state = [self.run.plant.y, self.run.plant.z, self.run.plant.u];
             self.run
                 .integrator
@@ -1153,8 +1547,8 @@ impl Simulation {
                 )
                 .map_err(SimulationError::Integration)?;
             [self.run.plant.y, self.run.plant.z] = [state[0], state[1]];
-            match &mut self.bank {
-                None => self.run.identifier.advance_observer_held(
+            match &mut self.model {
+                Running::Paper => self.run.identifier.advance_observer_held(
                     &self.config.identifier,
                     start.xdot,
                     ramp.v0,
@@ -1162,15 +1556,17 @@ impl Simulation {
                 ),
                 // The bank's rates are fixed: its observers have an exact solution for any
                 // motion and are not integrated with the plant.
-                Some(bank) if self.run.derivatives.xdot == 0.0 => {
+                Running::Bank(bank) if self.run.derivatives.xdot == 0.0 => {
                     bank.advance_held(&self.config.bank, start.xdot, duration)
                 }
-                Some(bank) => bank.advance_ramp(
+                Running::Bank(bank) => bank.advance_ramp(
                     &self.config.bank,
                     start.xdot,
                     self.run.derivatives.xdot,
                     duration,
                 ),
+                // A discrete-time identifier: its observers move at samples only (§8).
+                Running::BoucWen(_) => {}
             }
         } else {
             // With input derivatives the observer's coefficients vary within the segment:

@@ -10,6 +10,7 @@ pub fn set_input(inputs: &mut Inputs, i: InputVar, x: f64) {
         InputVar::Xdot => inputs.xdot = x,
         InputVar::V => inputs.v = x,
         InputVar::FMeasured => inputs.f_measured = x,
+        InputVar::FDesired => inputs.f_desired = x,
     }
 }
 
@@ -19,6 +20,7 @@ pub fn get_input(inputs: &Inputs, i: InputVar) -> f64 {
         InputVar::Xdot => inputs.xdot,
         InputVar::V => inputs.v,
         InputVar::FMeasured => inputs.f_measured,
+        InputVar::FDesired => inputs.f_desired,
     }
 }
 
@@ -55,8 +57,14 @@ fn derived_output_of(sim: &Simulation, v: OutputVar) -> f64 {
         OutputVar::PostYieldDamping => sim.recovered_sliding().post_yield_damping,
         OutputVar::StiffnessHat => sim.recovered_sliding().stiffness,
         OutputVar::ForceOffset => sim.recovered_sliding().force_offset,
-        OutputVar::FHatV0 => sim.inverse_model().f_hat_v0,
-        OutputVar::DFHatDv => sim.inverse_model().df_hat_dv,
+        OutputVar::FHatV0 => sim.steady_map().f_hat_v0,
+        OutputVar::DFHatDv => sim.steady_map().df_hat_dv,
+        OutputVar::D2FHatDv2 => sim.steady_map().d2f_hat_dv2,
+        OutputVar::BwTheta(i) => sim.bw_theta_of(i),
+        OutputVar::BwRho => sim.bw_rho(),
+        OutputVar::BwSelected => f64::from(sim.bw_selected()),
+        OutputVar::UHat => sim.u_hat(),
+        OutputVar::VInverse => sim.v_inverse(),
         _ => unreachable!("a stored output: output_of answers it"),
     }
 }
@@ -81,6 +89,14 @@ pub fn get_real_parameter(config: &Config, v: &Variable) -> Option<f64> {
             IdentifierVar::BankP0 => config.bank.p0,
             IdentifierVar::BankCovarianceTraceMax => config.bank.covariance_trace_max,
             IdentifierVar::BankThetaStart(i) => config.bank.theta_start[i],
+            IdentifierVar::BwRate(i) => config.bw.rates[i],
+            IdentifierVar::BwRho(i) => config.bw.rhos[i],
+            IdentifierVar::BwEta => config.bw.eta,
+            IdentifierVar::BwSelectionTime => config.bw.selection_time,
+            IdentifierVar::BwP0 => config.bw.p0,
+            IdentifierVar::BwCovarianceTraceMax => config.bw.covariance_trace_max,
+            IdentifierVar::BwThetaStart(i) => config.bw.theta_start[i],
+            IdentifierVar::VMax => config.v_max,
             IdentifierVar::Enabled | IdentifierVar::Source | IdentifierVar::Model => return None,
         },
         Binding::Input(_) | Binding::Output(_) => return None,
@@ -107,6 +123,14 @@ pub fn set_real_parameter(config: &mut Config, v: &Variable, x: f64) -> Option<(
             IdentifierVar::BankP0 => config.bank.p0 = x,
             IdentifierVar::BankCovarianceTraceMax => config.bank.covariance_trace_max = x,
             IdentifierVar::BankThetaStart(i) => config.bank.theta_start[i] = x,
+            IdentifierVar::BwRate(i) => config.bw.rates[i] = x,
+            IdentifierVar::BwRho(i) => config.bw.rhos[i] = x,
+            IdentifierVar::BwEta => config.bw.eta = x,
+            IdentifierVar::BwSelectionTime => config.bw.selection_time = x,
+            IdentifierVar::BwP0 => config.bw.p0 = x,
+            IdentifierVar::BwCovarianceTraceMax => config.bw.covariance_trace_max = x,
+            IdentifierVar::BwThetaStart(i) => config.bw.theta_start[i] = x,
+            IdentifierVar::VMax => config.v_max = x,
             IdentifierVar::Enabled | IdentifierVar::Source | IdentifierVar::Model => return None,
         },
         Binding::Input(_) | Binding::Output(_) => return None,

@@ -14,7 +14,7 @@ use super::model_data::ModelData;
 use super::registry::Registry;
 use super::state::{Api, Op, State};
 use crate::fmi::description::{
-    self, Binding, Causality, IdentifierVar, InputVar, VarType, Variability, Variable,
+    self, Binding, Causality, IdentifierVar, InputVar, OutputVar, VarType, Variability, Variable,
 };
 use crate::model::integrator::IntegrationError;
 use crate::model::simulation::INPUT_LIMIT;
@@ -382,6 +382,7 @@ impl Instance {
         for &r in vr {
             Self::lookup(VarType::Integer, r)?;
         }
+        let mut provisional: Option<Simulation> = None;
         for (slot, &r) in value.iter_mut().zip(vr) {
             let v = Self::lookup(VarType::Integer, r)?;
             *slot = match v.binding() {
@@ -391,7 +392,18 @@ impl Instance {
                 Binding::Identifier(IdentifierVar::Model) => {
                     self.data.config.identifier_model.code()
                 }
-                _ => unreachable!("the Integers are identifier_source and identifier_model"),
+                Binding::Output(OutputVar::BwSelected) => match &self.data.sim {
+                    Some(sim) => sim.bw_selected(),
+                    None => {
+                        if provisional.is_none() {
+                            provisional = Some(self.provisional_run()?);
+                        }
+                        provisional.as_ref().expect("created above").bw_selected()
+                    }
+                },
+                _ => unreachable!(
+                    "the Integers are identifier_source, identifier_model and bw_selected"
+                ),
             };
         }
         Ok(())
@@ -507,6 +519,10 @@ impl Instance {
                         sim.set_forgetting_factor(lambda)
                             .map_err(|e| Failure::rejected(e.to_string()))?;
                     }
+                    if config.v_max != self.data.config.v_max {
+                        sim.set_v_max(config.v_max)
+                            .map_err(|e| Failure::rejected(e.to_string()))?;
+                    }
                 }
                 if inputs_changed {
                     sim.set_inputs(inputs)
@@ -582,11 +598,14 @@ impl Instance {
                 Binding::Identifier(IdentifierVar::Model) => {
                     config.identifier_model = IdentifierModel::from_code(x).ok_or_else(|| {
                         Failure::rejected(format!(
-                            "invalid parameter identifier_model = {x}: must be 1 (the paper's LuGre identifier) or 2 (the observer bank)"
+                            "invalid parameter identifier_model = {x}: must be 1 (the paper's LuGre identifier), 2 (the observer bank) or 3 (the Bouc-Wen bank with model selection)"
                         ))
                     })?;
                 }
-                _ => unreachable!("the Integers are identifier_source and identifier_model"),
+                Binding::Output(_) => unreachable!("rejected by check_settable"),
+                _ => unreachable!(
+                    "the Integers are identifier_source, identifier_model and bw_selected"
+                ),
             }
         }
         self.data.config = config;
@@ -640,7 +659,7 @@ impl Instance {
             let v = Self::lookup(VarType::Real, r)?;
             let Binding::Input(i) = v.binding() else {
                 return Err(Failure::rejected(format!(
-                    "{} is not an input: input derivatives apply to x, xdot, v and F_measured",
+                    "{} is not an input: input derivatives apply to x, xdot, v, F_measured and F_desired",
                     v.name
                 )));
             };
@@ -661,6 +680,9 @@ impl Instance {
                 InputVar::Xdot => d.xdot = x,
                 InputVar::V => d.v = x,
                 InputVar::FMeasured => d.f_measured = x,
+                // accepted and not used: only v_inverse reads F_desired, at the
+                // communication point
+                InputVar::FDesired => {}
             }
         }
         match &mut self.data.sim {

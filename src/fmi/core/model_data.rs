@@ -3,7 +3,7 @@
 use super::binding::{check_single_parameter, get_real_parameter, set_input, set_real_parameter};
 use super::state::State;
 use crate::fmi::description::{self, Binding, Causality, IdentifierVar, Start, VarType, Variable};
-use crate::model::simulation::{ConfigV1, SimulationV1};
+use crate::model::simulation::{ConfigV1, ConfigV2, InputsV2, SimulationV1, SimulationV2};
 use crate::model::{
     Config, ForceSource, IdentifierModel, InputDerivatives, Inputs, ParameterError, Simulation,
     SimulationError,
@@ -36,13 +36,45 @@ pub struct ModelData {
     pub sim: Option<Simulation>,
 }
 
+/// The shape of [`ModelData`] in FMU-state format version 2 (FMI 3.0: 1), the release before
+/// the Bouc-Wen bank: decoded, it is the same data with the Bouc-Wen bank's defaults and
+/// F_desired = 0.
+#[derive(Deserialize)]
+pub(crate) struct ModelDataV2 {
+    state: State,
+    config: ConfigV2,
+    inputs: InputsV2,
+    derivatives: InputDerivatives,
+    der_x: Option<f64>,
+    start_time: f64,
+    stop_time: Option<f64>,
+    master_tolerance: Option<f64>,
+    sim: Option<SimulationV2>,
+}
+
+impl From<ModelDataV2> for ModelData {
+    fn from(d: ModelDataV2) -> Self {
+        ModelData {
+            state: d.state,
+            config: d.config.into(),
+            inputs: d.inputs.into(),
+            derivatives: d.derivatives,
+            der_x: d.der_x,
+            start_time: d.start_time,
+            stop_time: d.stop_time,
+            master_tolerance: d.master_tolerance,
+            sim: d.sim.map(Simulation::from),
+        }
+    }
+}
+
 /// The shape of [`ModelData`] in FMU-state format version 1 (the release before the observer
 /// bank): decoded, it is the same data with the paper's identifier and the bank's defaults.
 #[derive(Deserialize)]
 pub(crate) struct ModelDataV1 {
     state: State,
     config: ConfigV1,
-    inputs: Inputs,
+    inputs: InputsV2,
     derivatives: InputDerivatives,
     der_x: Option<f64>,
     start_time: f64,
@@ -56,7 +88,7 @@ impl From<ModelDataV1> for ModelData {
         ModelData {
             state: d.state,
             config: d.config.into(),
-            inputs: d.inputs,
+            inputs: d.inputs.into(),
             derivatives: d.derivatives,
             der_x: d.der_x,
             start_time: d.start_time,

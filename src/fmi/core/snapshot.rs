@@ -20,7 +20,7 @@
 //! payload of FMI 2.0's format 2): an FMI 3.0 instance refuses an FMI 2.0 blob and vice versa,
 //! with a message saying so, and each version's formats can evolve on their own.
 
-use super::model_data::{Inconsistency, ModelData, ModelDataV1};
+use super::model_data::{Inconsistency, ModelData, ModelDataV1, ModelDataV2};
 use super::state::Api;
 use crate::fmi::description::GUID;
 use std::fmt;
@@ -112,15 +112,22 @@ impl fmt::Display for SnapshotError {
 pub const MAGIC: [u8; 8] = *b"MRDSTATE";
 /// First bytes of every FMI 3.0 blob.
 pub const MAGIC_FMI3: [u8; 8] = *b"MRDSTAF3";
-/// Version of the FMI 3.0 layout and payload; 1: the payload of FMI 2.0 format 2.
-pub const FMI3_FORMAT_VERSION: u32 = 1;
+/// Version of the FMI 3.0 layout and payload; 1: the payload of FMI 2.0 format 2; 2: that of
+/// FMI 2.0 format 3.
+pub const FMI3_FORMAT_VERSION: u32 = 2;
 /// Version of the layout and of the payload's encoding; bump it when `ModelData` (or a core
 /// type in it) changes shape, and keep decoding the earlier ones.
 ///
 /// - 1: the paper's identifier only.
 /// - 2: the observer bank (docs/model.md §7): `Config` gains the identifier model and the bank's
 ///   settings, the run the bank's state and the latest sample's voltage.
-pub const FORMAT_VERSION: u32 = 2;
+/// - 3: the Bouc-Wen bank (docs/model.md §8): `Config` gains its settings and v_max, the inputs
+///   F_desired, and the banks' states become one enum of the running model's.
+pub const FORMAT_VERSION: u32 = 3;
+
+/// The model GUID of the release that wrote FMI 2.0 format 2 and FMI 3.0 format 1 (before the
+/// Bouc-Wen bank's variables).
+pub const FORMAT_2_GUID: &str = "{7c1f3a52-5d0e-4b8e-9a61-2f4d8c3b9e17}";
 
 /// The model GUID of the release that wrote format 1 (its model description had no bank
 /// variables): format-1 blobs carry it.
@@ -187,6 +194,17 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// The payload shapes of the releases.
+#[derive(Clone, Copy)]
+enum Shape {
+    /// FMI 2.0 format 1.
+    V1,
+    /// FMI 2.0 format 2, FMI 3.0 format 1.
+    V2,
+    /// The current formats.
+    Current,
+}
+
 /// Decodes and checks a blob of `api`'s format.
 pub fn deserialize(blob: &[u8], api: Api) -> Result<ModelData, SnapshotError> {
     let mut r = Reader { bytes: blob };
@@ -200,17 +218,24 @@ pub fn deserialize(blob: &[u8], api: Api) -> Result<ModelData, SnapshotError> {
         });
     }
     let version = r.u32("format version")?;
-    // The payload's shape: FMI 2.0 format 1 is the release before the bank (ModelDataV1).
-    let legacy = api == Api::Fmi2 && version == 1;
-    let expected_guid = match (legacy, version) {
-        (true, _) => FORMAT_1_GUID,
-        (false, v) if v == current => GUID,
+    // The payload's shape: FMI 2.0 format 1 is the release before the bank (ModelDataV1);
+    // FMI 2.0 format 2 and FMI 3.0 format 1 the release before the Bouc-Wen bank
+    // (ModelDataV2).
+    let shape = match (api, version) {
+        (Api::Fmi2, 1) => Shape::V1,
+        (Api::Fmi2, 2) | (Api::Fmi3, 1) => Shape::V2,
+        (_, v) if v == current => Shape::Current,
         _ => {
             return Err(SnapshotError::Version {
                 found: version,
                 current,
             })
         }
+    };
+    let expected_guid = match shape {
+        Shape::V1 => FORMAT_1_GUID,
+        Shape::V2 => FORMAT_2_GUID,
+        Shape::Current => GUID,
     };
     let other_model = |guid: Option<String>| SnapshotError::OtherModel {
         guid,
@@ -241,12 +266,18 @@ pub fn deserialize(blob: &[u8], api: Api) -> Result<ModelData, SnapshotError> {
         return Err(SnapshotError::Corrupted);
     }
     let cannot = |e: postcard::Error| SnapshotError::Undecodable(e.to_string());
-    let (data, rest): (ModelData, &[u8]) = if legacy {
-        let (data, rest): (ModelDataV1, &[u8]) =
-            postcard::take_from_bytes(payload).map_err(cannot)?;
-        (data.into(), rest)
-    } else {
-        postcard::take_from_bytes(payload).map_err(cannot)?
+    let (data, rest): (ModelData, &[u8]) = match shape {
+        Shape::V1 => {
+            let (data, rest): (ModelDataV1, &[u8]) =
+                postcard::take_from_bytes(payload).map_err(cannot)?;
+            (data.into(), rest)
+        }
+        Shape::V2 => {
+            let (data, rest): (ModelDataV2, &[u8]) =
+                postcard::take_from_bytes(payload).map_err(cannot)?;
+            (data.into(), rest)
+        }
+        Shape::Current => postcard::take_from_bytes(payload).map_err(cannot)?,
     };
     if !rest.is_empty() {
         return Err(SnapshotError::TrailingBytes);

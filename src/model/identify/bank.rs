@@ -7,12 +7,14 @@
 //! offset. Here no estimate feeds back into an observer: each ẑ_j is a fixed filter of the
 //! motion, so the regressor is known exactly and RLS solves a linear problem. The
 //! physically meaningful quantities are the recovered yield force, post-yield damping,
-//! stiffness and offset ([`BankRecovered`]), and the inverse model ([`InverseModel`]).
+//! stiffness and offset ([`SlidingValues`]), and the inverse model ([`InverseModel`]).
 //!
 //! Everything is on the stack (static nalgebra matrices): a sample allocates nothing.
 
-use super::identifier::IdentifierSettings;
-use super::params::{check, ParameterError};
+use super::paper::IdentifierSettings;
+use super::rls;
+use super::{SlidingValues, SteadyMap};
+use crate::model::params::{check, ParameterError};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
@@ -47,47 +49,6 @@ pub mod reference {
     pub const V: f64 = 1.0;
     /// F_ref, N.
     pub const F: f64 = 1000.0;
-}
-
-/// Which identified model runs (FMU `identifier_model`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum IdentifierModel {
-    /// The paper's LuGre identifier, docs/model.md §2-3 (code 1, the default).
-    #[default]
-    Paper,
-    /// The observer bank, docs/model.md §7 (code 2).
-    Bank,
-}
-
-impl IdentifierModel {
-    /// Both models, in the order of their codes.
-    pub const ALL: [IdentifierModel; 2] = [IdentifierModel::Paper, IdentifierModel::Bank];
-
-    /// The FMU's integer code (1 = paper, 2 = bank).
-    pub fn code(self) -> i32 {
-        match self {
-            IdentifierModel::Paper => 1,
-            IdentifierModel::Bank => 2,
-        }
-    }
-
-    /// The model for an FMU integer code.
-    pub fn from_code(code: i32) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.code() == code)
-    }
-
-    /// The name used by the CLI and the Python helpers (`paper`, `bank`).
-    pub fn name(self) -> &'static str {
-        match self {
-            IdentifierModel::Paper => "paper",
-            IdentifierModel::Bank => "bank",
-        }
-    }
-
-    /// The model with this name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
-    }
 }
 
 /// Settings of the bank (docs/model.md §7 defaults). λ, Ts, the force source, freezing and the
@@ -179,29 +140,6 @@ impl BankSettings {
             [XDOT, XDOT * V, X, 1.0][i - TERM_XDOT]
         }
     }
-}
-
-/// The quantities of the bank that carry physical meaning (docs/model.md §7), at a voltage v.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct BankRecovered {
-    /// F_y(v) = Σ_j (θ_zj + θ_zvj·v)/κ_j, N: the force of steady sliding at vanishing speed.
-    pub yield_force: f64,
-    /// c(v) = θ_xd + θ_xdv·v − Σ_j (θ_azj + θ_azvj·v)/κ_j, N·s/m: the slope of steady sliding.
-    pub post_yield_damping: f64,
-    /// k = θ_x, N/m.
-    pub stiffness: f64,
-    /// f0 = θ_1, N.
-    pub force_offset: f64,
-}
-
-/// The identified force is affine in v at fixed x, ẋ and observer states (docs/model.md §7):
-/// F̂(v) = `f_hat_v0` + `df_hat_dv`·v. A semi-active controller inverts it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct InverseModel {
-    /// F̂ at v = 0, N.
-    pub f_hat_v0: f64,
-    /// ∂F̂/∂v, N/V.
-    pub df_hat_dv: f64,
 }
 
 /// State of the bank: observers, scaled estimate and covariance, the latest sample's outputs.
@@ -309,58 +247,17 @@ impl BankIdentifier {
             self.dead_zone_samples += 1;
             return;
         }
-        let lambda = shared.forgetting_factor;
         let error = target / reference::F - prediction;
-        // L = P·u / (λ + uᵀ·P·u); θs += L·e. By reference: `covariance * u` copies the 3.2 kB
-        // matrix first (callgrind: a 330-instruction memcpy per sample), which clippy misses.
-        #[allow(clippy::op_ref)]
-        let pu = &self.covariance * &u;
-        let denominator = lambda + u.dot(&pu);
-        let gain = pu / denominator;
-        let theta = self.theta_scaled + gain * error;
-        // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as
-        // (P_ij − (q_i·q_j)/d)·f: q_i·q_j = q_j·q_i exactly, so P stays exactly symmetric
-        // while every column is computed the same (vectorizable) way. The new diagonal comes
-        // first: it decides the trace cap (docs/model.md §7; without excitation P grows as λ^(−k)),
-        // folded into the factor f, and whether the update is representable at all.
-        let inverse_denominator = 1.0 / denominator;
-        let q: [f64; TERMS] = pu.into();
-        // On fixed-size arrays, so that the loops below have known bounds and vectorize.
-        let p: &mut [[f64; TERMS]; TERMS] = &mut self.covariance.data.0;
-        let reduced: [f64; TERMS] =
-            std::array::from_fn(|i| p[i][i] - q[i] * q[i] * inverse_denominator);
-        let mut trace = 0.0;
-        let mut diagonal_ok = true;
-        for &r in &reduced {
-            let d = r / lambda;
-            trace += d;
-            diagonal_ok &= d > 0.0 && d <= f64::MAX;
-        }
-        let factor = if trace > settings.covariance_trace_max {
-            settings.covariance_trace_max / trace / lambda
-        } else {
-            1.0 / lambda
-        };
-        // Kept only if representable: θ̂ finite, and P's new diagonal finite and positive
-        // after the cap (rounding or a tiny cap can break the latter); otherwise the last
-        // good P stays. A finite positive diagonal bounds the rest: |q_i·q_j| ≤ max(q_i², q_j²),
-        // and P_ij was finite.
-        let representable = diagonal_ok
-            && theta.iter().all(|v| v.is_finite())
-            && reduced.iter().all(|&r| {
-                let d = r * factor;
-                d > 0.0 && d <= f64::MAX
-            });
-        if !representable {
+        let applied = rls::update(
+            &mut self.theta_scaled,
+            &mut self.covariance,
+            &u,
+            error,
+            shared.forgetting_factor,
+            settings.covariance_trace_max,
+        );
+        if !applied {
             self.skipped_samples += 1;
-            return;
-        }
-        self.theta_scaled = theta;
-        // Column-major storage: p[j] is column j.
-        for (column, &qj) in p.iter_mut().zip(&q) {
-            for (pij, &qi) in column.iter_mut().zip(&q) {
-                *pij = (*pij - qi * qj * inverse_denominator) * factor;
-            }
         }
     }
 
@@ -412,7 +309,7 @@ impl BankIdentifier {
     /// The recovered quantities of docs/model.md §7 at the voltage v, straight from θs: an
     /// observer term's θ_i/κ_j is θs_i·F_ref/r_i, r_i the references of its other factors
     /// (s_i = r_i/κ_j), so no rate enters (this is read on the per-step path).
-    pub fn recovered(&self, _settings: &BankSettings, v: f64) -> BankRecovered {
+    pub fn recovered(&self, _settings: &BankSettings, v: f64) -> SlidingValues {
         use reference::{F, V, X, XDOT};
         let t = &self.theta_scaled;
         let (mut z, mut zv, mut az, mut azv) = (0.0, 0.0, 0.0, 0.0);
@@ -424,7 +321,7 @@ impl BankIdentifier {
         }
         let yield_force = F * z + F / V * zv * v;
         let hysteretic_damping = F / XDOT * az + F / (XDOT * V) * azv * v;
-        BankRecovered {
+        SlidingValues {
             yield_force,
             post_yield_damping: F / XDOT * t[TERM_XDOT] + F / (XDOT * V) * t[TERM_XDOT_V] * v
                 - hysteretic_damping,
@@ -436,15 +333,16 @@ impl BankIdentifier {
 
     /// The inverse model at x, ẋ and the current observer states: the terms of F̂ = Uᵀθ
     /// without v, and the coefficient of v.
-    pub fn inverse_model(&self, settings: &BankSettings, x: f64, xdot: f64) -> InverseModel {
+    pub fn inverse_model(&self, settings: &BankSettings, x: f64, xdot: f64) -> SteadyMap {
         let u0 = self.regressor(settings, x, xdot, 0.0);
         let u1 = self.regressor(settings, x, xdot, reference::V);
         // u(v) = u0 + (u1 − u0)·v/v_ref; the terms with v are zero in u0.
         let without_v = u0.dot(&self.theta_scaled);
         let slope = (u1 - u0).dot(&self.theta_scaled) / reference::V;
-        InverseModel {
+        SteadyMap {
             f_hat_v0: reference::F * without_v,
             df_hat_dv: reference::F * slope,
+            d2f_hat_dv2: 0.0,
         }
     }
 

@@ -2,8 +2,8 @@
 //! the nonlinear observer for ẑ (Eq. 12), the regressor Û (Eq. 13), recursive least squares
 //! with a forgetting factor (Eq. 14) and the recovery of the physical parameters (Eq. 17).
 
-use super::bank::{BankRecovered, InverseModel};
-use super::params::{check, ParameterError};
+use super::{SlidingValues, SteadyMap};
+use crate::model::params::{check, ParameterError};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
@@ -365,12 +365,13 @@ impl Identifier {
     /// The inverse model of Eq. (6) at ẋ and the current ẑ (docs/model.md §7): F̂ is affine in v,
     /// F̂_0 = −θ̂2·|ẋ|·ẑ + θ̂4·ẋ and ∂F̂/∂v = θ̂1·ẑ − θ̂3·|ẋ|·ẑ, read off the regressor (Eq. 13)
     /// at v = 0 and v = 1 so that F̂_0 + (∂F̂/∂v)·v is the sample's prediction to rounding.
-    pub fn inverse_model(&self, xdot: f64) -> InverseModel {
+    pub fn inverse_model(&self, xdot: f64) -> SteadyMap {
         let u0 = regressor(self.z_hat, xdot, 0.0);
         let u1 = regressor(self.z_hat, xdot, 1.0);
-        InverseModel {
+        SteadyMap {
             f_hat_v0: u0.dot(&self.theta),
             df_hat_dv: (u1 - u0).dot(&self.theta),
+            d2f_hat_dv2: 0.0,
         }
     }
 
@@ -380,7 +381,7 @@ impl Identifier {
     /// clamped κ below. No stiffness or offset term: both 0. With κ_min = 0 the rate can be
     /// 0: ẑ then integrates ẋ without bound, there is no steady sliding, and the limits are
     /// those of κ → 0 that stay finite: no yield force, the slope θ̂4 of the ẋ term.
-    pub fn sliding_limits(&self, settings: &IdentifierSettings, v: f64) -> BankRecovered {
+    pub fn sliding_limits(&self, settings: &IdentifierSettings, v: f64) -> SlidingValues {
         let kappa = self.observer_rate(settings, v);
         let theta = &self.theta;
         let yield_force = theta[0] * v / kappa;
@@ -391,7 +392,7 @@ impl Identifier {
             } else {
                 (0.0, theta[3])
             };
-        BankRecovered {
+        SlidingValues {
             yield_force,
             post_yield_damping,
             stiffness: 0.0,

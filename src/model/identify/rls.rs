@@ -1,0 +1,90 @@
+//! Recursive least squares with a forgetting factor on scaled quantities, shared by the observer
+//! bank (docs/model.md §7) and the Bouc-Wen bank (§8): the update of Eq. (14) with the trace cap,
+//! an exactly symmetric covariance and the rule that an update which is not representable is
+//! not kept. The dead zone and the dropout rule (a non-finite target is never fed in) are
+//! decided by the caller, whose regressor knows which terms vanish without motion.
+//!
+//! The paper's identifier (§3) keeps its own, unscaled update in [`super::paper`]: its trace cap
+//! is on the P0-normalized covariance, and its results must not change by a bit.
+
+use nalgebra::{SMatrix, SVector};
+
+/// Whether a sample's update goes ahead: the target is finite (a non-finite one is a dropout
+/// and never reaches P), identification is on, and the motion excitation is not below the dead
+/// zone's threshold (`excitation` = F_ref²·P0·Σ u_i² over the regressor's motion terms, in N²).
+#[inline(always)]
+pub fn updates(target: f64, enabled: bool, excitation: f64, excitation_min: f64) -> bool {
+    target.is_finite() && enabled && excitation >= excitation_min
+}
+
+/// One RLS update of the scaled estimate `theta` and covariance `covariance` for the scaled
+/// regressor `u` and the scaled a-priori error `error` (Eq. 14): L = P·u/(λ + uᵀ·P·u),
+/// θ += L·e, P = (P − L·uᵀ·P)/λ, with P scaled down to trace `trace_max` when it would exceed
+/// it (without excitation P grows as λ^(−k)). Returns false, and leaves both untouched, when
+/// the update is not representable (θ not finite, or P's new diagonal not finite and positive).
+#[inline(always)]
+pub fn update<const N: usize>(
+    theta: &mut SVector<f64, N>,
+    covariance: &mut SMatrix<f64, N, N>,
+    u: &SVector<f64, N>,
+    error: f64,
+    lambda: f64,
+    trace_max: f64,
+) -> bool {
+    // L = P·u / (λ + uᵀ·P·u); θs += L·e. By reference: `covariance * u` copies the matrix first
+    // (callgrind: a 330-instruction memcpy per sample at N = 20), which clippy misses.
+    #[allow(clippy::op_ref)]
+    let pu = &*covariance * u;
+    let denominator = lambda + u.dot(&pu);
+    let gain = pu / denominator;
+    let next_theta = *theta + gain * error;
+    // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as (P_ij − (q_i·q_j)/d)·f:
+    // q_i·q_j = q_j·q_i exactly, so P stays exactly symmetric while every column is computed
+    // the same (vectorizable) way. The new diagonal comes first: it decides the trace cap,
+    // folded into the factor f, and whether the update is representable at all.
+    let inverse_denominator = 1.0 / denominator;
+    let q: [f64; N] = pu.into();
+    // On fixed-size arrays, so that the loops below have known bounds and vectorize.
+    let p: &mut [[f64; N]; N] = &mut covariance.data.0;
+    let reduced: [f64; N] = std::array::from_fn(|i| p[i][i] - q[i] * q[i] * inverse_denominator);
+    let mut trace = 0.0;
+    let mut diagonal_ok = true;
+    for &r in &reduced {
+        let d = r / lambda;
+        trace += d;
+        diagonal_ok &= d > 0.0 && d <= f64::MAX;
+    }
+    let factor = if trace > trace_max {
+        trace_max / trace / lambda
+    } else {
+        1.0 / lambda
+    };
+    // Kept only if representable: θ finite, and P's new diagonal finite and positive after the
+    // cap (rounding or a tiny cap can break the latter); otherwise the last good P stays. A
+    // finite positive diagonal bounds the rest: |q_i·q_j| ≤ max(q_i², q_j²), and P_ij was
+    // finite.
+    let representable = diagonal_ok
+        && next_theta.iter().all(|v| v.is_finite())
+        && reduced.iter().all(|&r| {
+            let d = r * factor;
+            d > 0.0 && d <= f64::MAX
+        });
+    if !representable {
+        return false;
+    }
+    *theta = next_theta;
+    // Column-major storage: p[j] is column j.
+    for (column, &qj) in p.iter_mut().zip(&q) {
+        for (pij, &qi) in column.iter_mut().zip(&q) {
+            *pij = (*pij - qi * qj * inverse_denominator) * factor;
+        }
+    }
+    true
+}
+
+/// Whether a covariance is one a run can reach: finite, exactly symmetric, positive diagonal.
+pub fn is_consistent<const N: usize>(covariance: &SMatrix<f64, N, N>) -> bool {
+    covariance.iter().all(|v| v.is_finite())
+        && (0..N).all(|i| covariance[(i, i)] > 0.0)
+        && *covariance == covariance.transpose()
+}
