@@ -191,6 +191,34 @@
         <!-- the inverse model of the bank at the current inputs -->
         <Output name="F_hat_v0" parameters="bank_rate_1 bank_rate_2 bank_rate_3 bank_rate_4"/>
         <Output name="dF_hat_dv" parameters="bank_rate_1 bank_rate_2 bank_rate_3 bank_rate_4"/>
+        <!-- the Bouc-Wen bank's estimates in physical units (fixed scales); before the first sample the start values -->
+        <Output name="bw_theta_1" parameters="bw_theta_start_1"/>
+        <Output name="bw_theta_2" parameters="bw_theta_start_2"/>
+        <Output name="bw_theta_3" parameters="bw_theta_start_3"/>
+        <Output name="bw_theta_4" parameters="bw_theta_start_4"/>
+        <Output name="bw_theta_5" parameters="bw_theta_start_5"/>
+        <Output name="bw_theta_6" parameters="bw_theta_start_6"/>
+        <Output name="bw_theta_7" parameters="bw_theta_start_7"/>
+        <Output name="bw_theta_8" parameters="bw_theta_start_8"/>
+        <Output name="bw_theta_9" parameters="bw_theta_start_9"/>
+        <Output name="bw_theta_10" parameters="bw_theta_start_10"/>
+        <Output name="bw_theta_11" parameters="bw_theta_start_11"/>
+        <Output name="bw_theta_12" parameters="bw_theta_start_12"/>
+        <Output name="bw_theta_13" parameters="bw_theta_start_13"/>
+        <Output name="bw_theta_14" parameters="bw_theta_start_14"/>
+        <Output name="bw_theta_15" parameters="bw_theta_start_15"/>
+        <Output name="bw_theta_16" parameters="bw_theta_start_16"/>
+        <Output name="bw_theta_17" parameters="bw_theta_start_17"/>
+        <Output name="bw_theta_18" parameters="bw_theta_start_18"/>
+        <Output name="bw_theta_19" parameters="bw_theta_start_19"/>
+        <Output name="bw_theta_20" parameters="bw_theta_start_20"/>
+        <Output name="bw_theta_21" parameters="bw_theta_start_21"/>
+        <Output name="bw_theta_22" parameters="bw_theta_start_22"/>
+        <Output name="bw_theta_23" parameters="bw_theta_start_23"/>
+        <!-- rho of the reported model -->
+        <Output name="bw_rho" parameters="bw_rho_1 bw_rho_2 bw_rho_3 bw_rho_4 bw_rho_5 bw_rho_6"/>
+        <!-- the steady-voltage map (the bank's through its rates) inverted over [0, v_max]; the fallback compares F_desired with F or F_measured -->
+        <Output name="v_inverse" parameters="c0a c0b k0 c1a c1b k1 x0 alpha_a alpha_b identifier_source bank_rate_1 bank_rate_2 bank_rate_3 bank_rate_4 v_max"/>
       </OutputParameterDependencies>
     </Tool>
   </VendorAnnotations>

@@ -64,8 +64,8 @@ fn paper_exp1_writes_the_reference_csv_and_a_summary() {
     let last = rows.last().unwrap();
     let lib_last = lib_rows.last().unwrap();
     assert_eq!(last[0], lib_last.time);
-    assert_eq!(last[5], lib_last.outputs.f);
-    assert_eq!(&last[8..12], &lib_last.outputs.theta);
+    assert_eq!(last[6], lib_last.outputs.f);
+    assert_eq!(&last[9..13], &lib_last.outputs.theta);
 }
 
 #[test]
@@ -91,7 +91,7 @@ fn inputs_file_and_identify_agree_with_the_plant_run() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (_, rows) = read_csv(&out);
     for r in &rows {
-        data += &format!("{:?},{:?},{:?},{:?},{:?}\n", r[0], r[1], r[2], r[3], r[5]);
+        data += &format!("{:?},{:?},{:?},{:?},{:?}\n", r[0], r[1], r[2], r[3], r[6]);
     }
     let data_path = temp("data.csv", &data);
     let out2 = temp("out2.csv", "");
@@ -104,8 +104,8 @@ fn inputs_file_and_identify_agree_with_the_plant_run() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (_, rows2) = read_csv(&out2);
-    assert_eq!(rows.last().unwrap()[8..12], rows2.last().unwrap()[8..12]);
-    assert_ne!(rows.last().unwrap()[8], 0.0);
+    assert_eq!(rows.last().unwrap()[9..13], rows2.last().unwrap()[9..13]);
+    assert_ne!(rows.last().unwrap()[9], 0.0);
 }
 
 #[test]

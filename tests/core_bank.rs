@@ -2,8 +2,9 @@
 //! experiment 1 on both presets, the λ × P0 robustness grid, the recovered sliding values
 //! against the Spencer plant, and the inverse model.
 
-use mrdamper::model::bank::{BankIdentifier, BankSettings, IdentifierModel, TERMS};
+use mrdamper::model::bank::{BankIdentifier, BankSettings, TERMS};
 use mrdamper::model::scenario::{self, paper_exp1};
+use mrdamper::model::IdentifierModel;
 use mrdamper::model::{Config, ForceSource, IdentifierSettings, Inputs, Preset, Simulation};
 
 fn bank_config(preset: Preset) -> Config {
@@ -157,6 +158,7 @@ fn a_bank_model_with_known_theta_is_identified_exactly() {
                 + 0.004 * 2.3 * (2.3 * t).cos(),
             v: (1.2 * std::f64::consts::PI * t).sin().abs() + 0.5 * (0.7 * t).sin().abs(),
             f_measured: 0.0,
+            f_desired: 0.0,
         };
         let u = truth.regressor(&settings, i.x, i.xdot, i.v);
         let s = settings.scales();
@@ -183,7 +185,9 @@ fn a_bank_model_with_known_theta_is_identified_exactly() {
 /// equals F̂_0 + (∂F̂/∂v)·v for the v set there, for both identifier models.
 #[test]
 fn the_inverse_model_predicts_the_next_sample() {
-    for model in IdentifierModel::ALL {
+    // the affine models; the Bouc-Wen bank's map is quadratic in its filtered voltage
+    // (tests/core_bw.rs)
+    for model in [IdentifierModel::Paper, IdentifierModel::Bank] {
         let config = Config {
             plant: Preset::Spencer1997.parameters(),
             identifier_model: model,

@@ -1,17 +1,27 @@
 //! The identifier under hostile data: no excitation, constant voltage,
 //! voltage steps, sign flips, a measured force with outliers, spikes, dropouts and noise.
 //! Required everywhere: θ̂ and P finite, P positive definite; after the excitation returns the
-//! estimate recovers. Each case runs for both identifier models (the paper's and the observer
-//! bank of docs/model.md §7).
+//! estimate recovers. Each case runs for every identifier model (the paper's, the observer
+//! bank of docs/model.md §7 and the Bouc-Wen bank of §8).
 
-use mrdamper::model::bank::{IdentifierModel, TERMS};
+use mrdamper::model::bank::TERMS;
+use mrdamper::model::bw;
 use mrdamper::model::scenario::{self, paper_exp1, Row};
+use mrdamper::model::IdentifierModel;
 use mrdamper::model::{Config, ForceSource, Inputs, Simulation};
 
 /// The observer bank with otherwise default settings.
 fn bank() -> Config {
     Config {
         identifier_model: IdentifierModel::Bank,
+        ..Config::default()
+    }
+}
+
+/// The Bouc-Wen bank with otherwise default settings.
+fn bw() -> Config {
+    Config {
+        identifier_model: IdentifierModel::BoucWen,
         ..Config::default()
     }
 }
@@ -68,6 +78,35 @@ fn assert_healthy(sim: &Simulation, what: &str) {
         let b = &sim.config().bank;
         let bound = b.covariance_trace_max.max(TERMS as f64 * b.p0);
         assert!(p.trace() <= bound * (1.0 + 1e-12), "{what}: bank trace cap");
+    }
+    if let Some(bw) = sim.bw() {
+        let c = &sim.config().bw;
+        for (m, model) in bw.models.iter().enumerate() {
+            assert!(
+                model.theta_scaled.iter().all(|v| v.is_finite()),
+                "{what}: bw model {m} θ̂"
+            );
+            let p = model.covariance;
+            assert!(p.iter().all(|v| v.is_finite()), "{what}: bw P not finite");
+            assert_eq!(p, p.transpose(), "{what}: bw P not symmetric");
+            // positive semi-definite to rounding: after a sample with û ≈ 25 V (the tail of a
+            // 1e6 V spike through the û² terms) the smallest eigenvalue was −4e-17 against a
+            // largest of 34; RLS stays stable (an update with uᵀ·P·u < 0 is skipped)
+            let eigen = p.symmetric_eigen().eigenvalues;
+            assert!(
+                eigen.min() >= -1e-12 * eigen.max().abs(),
+                "{what}: bw P not positive semi-definite: {eigen}"
+            );
+            let bound = c.covariance_trace_max.max(bw::TERMS as f64 * c.p0);
+            assert!(p.trace() <= bound * (1.0 + 1e-12), "{what}: bw trace cap");
+            assert!(
+                model.w.iter().all(|w| w.abs() <= 1.0),
+                "{what}: w {:?}",
+                model.w
+            );
+            assert!(model.cost.is_finite() && model.cost >= 0.0, "{what}: J");
+        }
+        assert!(bw.is_consistent(), "{what}");
     }
     let o = sim.outputs();
     for v in o.values() {
@@ -198,6 +237,7 @@ fn constant_voltage_voltage_steps_and_sign_flips() {
             xdot: if k % 2 == 0 { 0.3 } else { -0.3 },
             v: (1.2 * std::f64::consts::PI * t).sin().abs(),
             f_measured: 0.0,
+            f_desired: 0.0,
         }),
         ("zero voltage throughout", |_, t| Inputs {
             v: 0.0,
@@ -205,7 +245,7 @@ fn constant_voltage_voltage_steps_and_sign_flips() {
         }),
     ];
     for (what, inputs) in cases {
-        for config in [Config::default(), bank()] {
+        for config in [Config::default(), bank(), bw()] {
             let (sim, _) = run(config, 20.0, inputs);
             assert_healthy(&sim, &format!("{what}, {}", config.identifier_model.name()));
         }
@@ -249,6 +289,7 @@ fn hostile_measured_force(config: Config, seed: u64) -> f64 {
     measured_config.identifier.source = ForceSource::Measured;
     let (sim, rows) = run(measured_config, 36.0, |k, t| Inputs {
         f_measured: measured[k],
+        f_desired: 0.0,
         ..paper_exp1::inputs(t)
     });
     assert_healthy(&sim, &format!("hostile measured force, {what}"));
@@ -276,6 +317,12 @@ fn bank_with_a_hostile_measured_force() {
     assert!(nrmse < 0.15, "{nrmse}");
 }
 
+#[test]
+fn bw_with_a_hostile_measured_force() {
+    let nrmse = hostile_measured_force(bw(), 0x0bad_5eed_1234_5678);
+    assert!(nrmse < 0.15, "{nrmse}");
+}
+
 /// Regression (found by the call-sequence fuzzer): with a tiny covariance_trace_max (5e-324
 /// is > 0, so it is accepted) the trace cap scaled P to zeros, and a snapshot of the run was
 /// then refused as inconsistent when restored. An update that leaves P's diagonal
@@ -292,6 +339,7 @@ fn tiny_trace_cap_never_leaves_a_state_that_cannot_be_restored() {
         };
         config.identifier.covariance_trace_max = cap;
         config.bank.covariance_trace_max = cap;
+        config.bw.covariance_trace_max = cap;
         let (sim, _) = run(config, 2.0, |_, t| paper_exp1::inputs(t));
         let what = format!("covariance_trace_max = {cap:e}, {}", model.name());
         assert_healthy(&sim, &what);
@@ -336,4 +384,166 @@ fn bank_recovers_at_once_after_20_s_without_excitation() {
             b[k]
         );
     }
+}
+
+/// The Bouc-Wen bank after 20 s at rest: the dead zone (on the ẋ·Q terms) holds every model's
+/// θ̂ and P, the observers relax as the plant's y does, and the fit right after the pause is
+/// as good as before it.
+#[test]
+fn bw_recovers_at_once_after_20_s_without_excitation() {
+    let (sim, rows) = run(bw(), 60.0, pause_inputs);
+    assert_healthy(&sim, "bw, dead zone on");
+    let (_, _, dead_zone) = sim.sample_counts();
+    assert!(dead_zone >= 19_999, "{dead_zone}");
+    let before = nrmse(&rows, 25.0, 30.0);
+    let first_second = nrmse(&rows, 50.0, 51.0);
+    println!("bw: NRMSE before {before:.4}, first second after {first_second:.4}");
+    assert!(
+        first_second <= 2.0 * before + 0.005,
+        "{first_second} vs {before}"
+    );
+}
+
+/// No motion at all (ẋ = 0, x = 0, v = 0 for 60 s) and then one second of experiment 1: every
+/// sample in the dead zone, nothing non-finite, and the run identifies once the motion starts.
+#[test]
+fn bw_without_any_motion() {
+    let (sim, rows) = run(bw(), 61.0, |_, t| {
+        if t < 60.0 {
+            Inputs::default()
+        } else {
+            paper_exp1::inputs(t - 60.0)
+        }
+    });
+    assert_healthy(&sim, "bw, no motion");
+    assert!(rows[..60_000].iter().all(|r| r.outputs.f_hat == 0.0));
+    assert!(sim.sample_counts().2 >= 60_000);
+}
+
+/// Voltage spikes (24 V for 3 ms every 2 s, then back to the experiment's voltage) and a huge
+/// motion (|ẋ| = 1e3 m/s, x = 1e3 m for a second): every output stays finite, the observers
+/// within [−1, 1] and every P positive semi-definite.
+#[test]
+fn bw_with_voltage_spikes_and_huge_inputs() {
+    let spikes = |k: usize, t: f64| Inputs {
+        v: if k % 2000 < 3 {
+            24.0
+        } else {
+            paper_exp1::inputs(t).v
+        },
+        ..paper_exp1::inputs(t)
+    };
+    let (sim, _) = run(bw(), 10.0, spikes);
+    assert_healthy(&sim, "bw, voltage spikes");
+    let mut config = bw();
+    config.identifier.source = ForceSource::Measured;
+    let (sim, _) = run(config, 3.0, |_, t| {
+        let i = paper_exp1::inputs(t);
+        if (1.0..2.0).contains(&t) {
+            Inputs {
+                x: 1e3,
+                xdot: 1e3 * (t * 50.0).sin(),
+                f_measured: 1e9,
+                ..i
+            }
+        } else {
+            Inputs {
+                f_measured: 300.0 * (27.0 * t).cos(),
+                ..i
+            }
+        }
+    });
+    assert_healthy(&sim, "bw, huge inputs");
+}
+
+/// Spikes of 1e6 V (3 ms every 2 s): û reaches 4.5e5 V and the û² terms 2e11. Samples that
+/// would shrink P by more than 1e8 at once are skipped; the tail of each spike (û ≈ 25 V, the
+/// û² terms 650 times their usual size) still leaves P indefinite by rounding (measured: a
+/// smallest eigenvalue of −6e-5 against a largest of 15 after five spikes), a known limit of
+/// the covariance form of RLS. Required: every output and estimate finite, P symmetric with a
+/// positive diagonal, the observers within [−1, 1], and the run restorable.
+#[test]
+fn bw_with_megavolt_spikes_stays_finite() {
+    let spikes = |k: usize, t: f64| Inputs {
+        v: if k % 2000 < 3 {
+            1e6
+        } else {
+            paper_exp1::inputs(t).v
+        },
+        ..paper_exp1::inputs(t)
+    };
+    let (sim, _) = run(bw(), 10.0, spikes);
+    let bw = sim.bw().unwrap();
+    assert!(bw.is_consistent());
+    assert!(bw.skipped_samples > 0);
+    for v in sim.outputs().values() {
+        assert!(v.is_finite(), "{:?}", sim.outputs());
+    }
+    assert!(sim.check_consistent().is_ok());
+}
+
+/// Non-finite or out-of-range inputs (F_desired included) and parameters outside their
+/// ranges are refused with a message naming them; the run is unchanged.
+#[test]
+fn bw_refuses_bad_inputs_and_parameters() {
+    let mut sim = Simulation::new(bw(), 0.0, paper_exp1::inputs(0.0)).unwrap();
+    sim.step(1e-3).unwrap();
+    let before = sim.clone();
+    for (i, name) in [
+        (
+            Inputs {
+                f_desired: f64::NAN,
+                ..Inputs::default()
+            },
+            "F_desired",
+        ),
+        (
+            Inputs {
+                f_desired: 1e13,
+                ..Inputs::default()
+            },
+            "F_desired",
+        ),
+        (
+            Inputs {
+                xdot: f64::INFINITY,
+                ..Inputs::default()
+            },
+            "xdot",
+        ),
+    ] {
+        let e = sim.set_inputs(i).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+    assert_eq!(sim, before);
+    let e = sim.set_v_max(-1.0).unwrap_err().to_string();
+    assert!(e.contains("v_max"), "{e}");
+    type Spoil = fn(&mut Config);
+    let bad: [(&str, Spoil); 7] = [
+        ("bw_rho_1", |c| c.bw.rhos[0] = 0.0),
+        ("bw_rho_6", |c| c.bw.rhos[5] = f64::NAN),
+        ("bw_rate_3", |c| c.bw.rates[2] = -1.0),
+        ("bw_eta", |c| c.bw.eta = f64::INFINITY),
+        ("bw_selection_time", |c| c.bw.selection_time = 0.0),
+        ("bw_P0", |c| c.bw.p0 = -5.0),
+        ("bw_theta_start_23", |c| c.bw.theta_start[22] = f64::NAN),
+    ];
+    for (name, spoil) in bad {
+        let mut config = bw();
+        spoil(&mut config);
+        let e = Simulation::new(config, 0.0, Inputs::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(name), "{name}: {e}");
+    }
+    // at their limits the parameters are accepted and the run stays finite
+    let mut config = bw();
+    config.bw.rhos = [1e-12, 1e-9, 1e-6, 1e-3, 1.0, 1e3];
+    config.bw.rates = [1e-3, 1.0, 1e3, 1e6, 1e9, 1e12];
+    config.bw.eta = 1e9;
+    config.bw.selection_time = 1e-9;
+    config.bw.p0 = 1e-12;
+    config.v_max = 0.0;
+    let (sim, _) = run(config, 2.0, |_, t| paper_exp1::inputs(t));
+    assert_healthy(&sim, "bw, parameters at extremes");
 }

@@ -68,6 +68,7 @@ fn identifier_recovers_the_lugre_parameters_exactly() {
         &times,
         |k, t| Inputs {
             f_measured: measured[k],
+            f_desired: 0.0,
             ..paper_exp1::inputs(t)
         },
         |_| {},
@@ -304,6 +305,7 @@ fn extreme_inputs_give_finite_outputs_or_a_clear_error() {
                     xdot,
                     v,
                     f_measured: 0.0,
+                    f_desired: 0.0,
                 };
                 let mut sim = Simulation::new(Config::default(), 0.0, inputs).unwrap();
                 for _ in 0..3 {
@@ -355,6 +357,7 @@ fn non_finite_inputs_and_steps_are_refused() {
     let mut sim = Simulation::new(c, 0.0, paper_exp1::inputs(0.0)).unwrap();
     sim.set_inputs(Inputs {
         f_measured: f64::NAN,
+        f_desired: 0.0,
         ..paper_exp1::inputs(0.0)
     })
     .unwrap();

@@ -69,13 +69,14 @@ fn fmu() -> &'static Path {
     })
 }
 
+/// The Real outputs (`bw_selected`, the one Integer output, is read with get_integer where a
+/// test needs it).
 fn all_outputs() -> Vec<(&'static str, u32)> {
     description::OUTPUTS
         .iter()
-        .map(|u| {
-            let v = &description::VARIABLES[u.position];
-            (v.name, v.vr)
-        })
+        .map(|u| &description::VARIABLES[u.position])
+        .filter(|v| v.ty == description::VarType::Real)
+        .map(|v| (v.name, v.vr))
         .collect()
 }
 

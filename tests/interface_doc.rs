@@ -101,6 +101,7 @@ fn generate() -> String {
                 Variability::Fixed => "fixed",
                 Variability::Tunable => "tunable",
                 Variability::Continuous => "continuous",
+                Variability::Discrete => "discrete",
             };
             let _ = writeln!(
                 w,

@@ -101,9 +101,11 @@ fn assert_coverage(stats: &Stats) {
     assert!(stats.rejected > 1000, "{stats:?}");
     assert!(stats.failed > 0 || stats.sequences < 1000, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
-    // identifier_model = 2 is one Integer value of a few among many calls: about 0.4 % of
-    // the steps run the bank
+    // identifier_model = 2 (3) is one Integer value of a few among many calls: about 0.4 % of
+    // the steps run the bank (the Bouc-Wen bank)
     assert!(stats.bank_steps_ok * 1000 > stats.steps_ok, "{stats:?}");
+    // (3 is drawn as often as 2, but more of its runs end early in a refused parameter set)
+    assert!(stats.bw_steps_ok * 2000 > stats.steps_ok, "{stats:?}");
     assert!(stats.handles_issued > 100, "{stats:?}");
     assert!(stats.blobs_accepted > 10, "{stats:?}");
 }
@@ -120,6 +122,8 @@ fn assert_coverage_fmi3(stats: &Stats) {
     assert!(stats.failed > n / 20, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
     assert!(stats.bank_steps_ok * 1000 > stats.steps_ok, "{stats:?}");
+    // (3 is drawn as often as 2, but more of its runs end early in a refused parameter set)
+    assert!(stats.bw_steps_ok * 2000 > stats.steps_ok, "{stats:?}");
     assert!(stats.handles_issued > 100, "{stats:?}");
     assert!(stats.blobs_accepted > 10, "{stats:?}");
     assert!(stats.unsupported > 3 * n, "{stats:?}");

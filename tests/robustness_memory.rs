@@ -356,9 +356,12 @@ fn allocations_during(f: impl FnOnce()) -> u64 {
 }
 
 fn per_step_path_allocates_nothing(ver: Ver, logging_on: bool, untriggered_only: bool) {
-    for model in [1, 2] {
-        per_step_path_allocates_nothing_with(ver, logging_on, untriggered_only, model);
+    for model in [1, 2, 3] {
+        per_step_path_allocates_nothing_with(ver, logging_on, untriggered_only, model, 1e-3);
     }
+    // the Bouc-Wen bank in steps of 20 samples: more than wait for the plant, so the bank is
+    // copied for the step's rollback (into room allocated when the run started)
+    per_step_path_allocates_nothing_with(ver, logging_on, untriggered_only, 3, 0.02);
 }
 
 fn per_step_path_allocates_nothing_with(
@@ -366,6 +369,7 @@ fn per_step_path_allocates_nothing_with(
     logging_on: bool,
     untriggered_only: bool,
     model: i32,
+    h: f64,
 ) {
     let sink = Sink::new("memory");
     let fmu = running_with(ver, &sink, logging_on, model);
@@ -382,11 +386,10 @@ fn per_step_path_allocates_nothing_with(
         assert_eq!(s, OK);
     }
     let mut master = Master::new(fmu);
-    let h = 1e-3;
     // the first step, outside the count: whatever the first call of a path may set up
     assert_eq!(master.step(0, 0.0, h, true), 0);
     let mut bad = 0;
-    let n = 2000;
+    let n = if h > 1e-3 { 200 } else { 2000 };
     let allocations = allocations_during(|| {
         for k in 1..n {
             bad += master.step(k, k as f64 * h, h, true);
@@ -397,7 +400,7 @@ fn per_step_path_allocates_nothing_with(
     assert_eq!(
         allocations, 0,
         "{ver:?}: {allocations} heap allocations in {n} communication steps (logging on: \
-         {logging_on}, identifier_model {model})"
+         {logging_on}, identifier_model {model}, h = {h} s)"
     );
     fmu.free();
 }
@@ -456,13 +459,13 @@ fn the_counter_sees_the_fmus_allocations() {
 }
 
 /// One hour of simulated time at 1 ms (3.6 million steps, experiment 1's inputs repeated; six
-/// minutes with the observer bank):
+/// minutes with the observer bank and with the Bouc-Wen bank):
 /// after the first step nothing is allocated, so the memory is bounded by what the instance
 /// held after one step; the outputs stay finite. `MRDAMPER_LONG_RUN_SECONDS` shortens the
 /// simulated time (scripts/sanitize does).
 #[test]
 fn one_simulated_hour_at_1_ms_allocates_nothing_after_the_first_step() {
-    for model in [1, 2] {
+    for model in [1, 2, 3] {
         long_run_allocates_nothing(Ver::Fmi2, model);
     }
 }
@@ -471,7 +474,7 @@ fn one_simulated_hour_at_1_ms_allocates_nothing_after_the_first_step() {
 /// bank).
 #[test]
 fn six_simulated_minutes_through_fmi3_allocate_nothing_after_the_first_step() {
-    for model in [1, 2] {
+    for model in [1, 2, 3] {
         long_run_allocates_nothing(Ver::Fmi3, model);
     }
 }
@@ -483,7 +486,7 @@ fn long_run_allocates_nothing(ver: Ver, model: i32) {
         .unwrap_or(3600.0);
     // the bank's step costs about 3 paper steps: a tenth of the time shows the same (nothing
     // allocated after the first step) in less than that
-    let seconds = if model == 2 { seconds / 10.0 } else { seconds };
+    let seconds = if model >= 2 { seconds / 10.0 } else { seconds };
     let seconds = if ver == Ver::Fmi3 {
         seconds / 10.0
     } else {

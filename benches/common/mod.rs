@@ -52,7 +52,9 @@ impl Case {
     pub fn name(self) -> String {
         match self.model {
             IdentifierModel::Paper => self.preset.name().to_string(),
-            IdentifierModel::Bank => format!("{}-{}", self.preset.name(), self.model.name()),
+            IdentifierModel::Bank | IdentifierModel::BoucWen => {
+                format!("{}-{}", self.preset.name(), self.model.name())
+            }
         }
     }
 
@@ -82,7 +84,7 @@ impl Case {
     pub fn outputs(self) -> [&'static str; 5] {
         match self.model {
             IdentifierModel::Paper => ["F", "theta1", "theta2", "theta3", "theta4"],
-            IdentifierModel::Bank => [
+            IdentifierModel::Bank | IdentifierModel::BoucWen => [
                 "F",
                 "yield_force",
                 "post_yield_damping",

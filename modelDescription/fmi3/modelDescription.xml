@@ -393,37 +393,37 @@
     <Output valueReference="54" dependencies="0 1 220 221 222 223"/> <!-- F_hat_v0(x, xdot; bank_rate_1, bank_rate_2, bank_rate_3, bank_rate_4) -->
     <Output valueReference="55" dependencies="1 220 221 222 223"/> <!-- dF_hat_dv(xdot; bank_rate_1, bank_rate_2, bank_rate_3, bank_rate_4) -->
     <!-- the Bouc-Wen bank: outputs of the latest sample -->
-    <Output valueReference="60" dependencies=""/> <!-- bw_theta_1() -->
-    <Output valueReference="61" dependencies=""/> <!-- bw_theta_2() -->
-    <Output valueReference="62" dependencies=""/> <!-- bw_theta_3() -->
-    <Output valueReference="63" dependencies=""/> <!-- bw_theta_4() -->
-    <Output valueReference="64" dependencies=""/> <!-- bw_theta_5() -->
-    <Output valueReference="65" dependencies=""/> <!-- bw_theta_6() -->
-    <Output valueReference="66" dependencies=""/> <!-- bw_theta_7() -->
-    <Output valueReference="67" dependencies=""/> <!-- bw_theta_8() -->
-    <Output valueReference="68" dependencies=""/> <!-- bw_theta_9() -->
-    <Output valueReference="69" dependencies=""/> <!-- bw_theta_10() -->
-    <Output valueReference="70" dependencies=""/> <!-- bw_theta_11() -->
-    <Output valueReference="71" dependencies=""/> <!-- bw_theta_12() -->
-    <Output valueReference="72" dependencies=""/> <!-- bw_theta_13() -->
-    <Output valueReference="73" dependencies=""/> <!-- bw_theta_14() -->
-    <Output valueReference="74" dependencies=""/> <!-- bw_theta_15() -->
-    <Output valueReference="75" dependencies=""/> <!-- bw_theta_16() -->
-    <Output valueReference="76" dependencies=""/> <!-- bw_theta_17() -->
-    <Output valueReference="77" dependencies=""/> <!-- bw_theta_18() -->
-    <Output valueReference="78" dependencies=""/> <!-- bw_theta_19() -->
-    <Output valueReference="79" dependencies=""/> <!-- bw_theta_20() -->
-    <Output valueReference="80" dependencies=""/> <!-- bw_theta_21() -->
-    <Output valueReference="81" dependencies=""/> <!-- bw_theta_22() -->
-    <Output valueReference="82" dependencies=""/> <!-- bw_theta_23() -->
-    <Output valueReference="83" dependencies=""/> <!-- bw_rho() -->
+    <Output valueReference="60" dependencies="270"/> <!-- bw_theta_1(; bw_theta_start_1) -->
+    <Output valueReference="61" dependencies="271"/> <!-- bw_theta_2(; bw_theta_start_2) -->
+    <Output valueReference="62" dependencies="272"/> <!-- bw_theta_3(; bw_theta_start_3) -->
+    <Output valueReference="63" dependencies="273"/> <!-- bw_theta_4(; bw_theta_start_4) -->
+    <Output valueReference="64" dependencies="274"/> <!-- bw_theta_5(; bw_theta_start_5) -->
+    <Output valueReference="65" dependencies="275"/> <!-- bw_theta_6(; bw_theta_start_6) -->
+    <Output valueReference="66" dependencies="276"/> <!-- bw_theta_7(; bw_theta_start_7) -->
+    <Output valueReference="67" dependencies="277"/> <!-- bw_theta_8(; bw_theta_start_8) -->
+    <Output valueReference="68" dependencies="278"/> <!-- bw_theta_9(; bw_theta_start_9) -->
+    <Output valueReference="69" dependencies="279"/> <!-- bw_theta_10(; bw_theta_start_10) -->
+    <Output valueReference="70" dependencies="280"/> <!-- bw_theta_11(; bw_theta_start_11) -->
+    <Output valueReference="71" dependencies="281"/> <!-- bw_theta_12(; bw_theta_start_12) -->
+    <Output valueReference="72" dependencies="282"/> <!-- bw_theta_13(; bw_theta_start_13) -->
+    <Output valueReference="73" dependencies="283"/> <!-- bw_theta_14(; bw_theta_start_14) -->
+    <Output valueReference="74" dependencies="284"/> <!-- bw_theta_15(; bw_theta_start_15) -->
+    <Output valueReference="75" dependencies="285"/> <!-- bw_theta_16(; bw_theta_start_16) -->
+    <Output valueReference="76" dependencies="286"/> <!-- bw_theta_17(; bw_theta_start_17) -->
+    <Output valueReference="77" dependencies="287"/> <!-- bw_theta_18(; bw_theta_start_18) -->
+    <Output valueReference="78" dependencies="288"/> <!-- bw_theta_19(; bw_theta_start_19) -->
+    <Output valueReference="79" dependencies="289"/> <!-- bw_theta_20(; bw_theta_start_20) -->
+    <Output valueReference="80" dependencies="290"/> <!-- bw_theta_21(; bw_theta_start_21) -->
+    <Output valueReference="81" dependencies="291"/> <!-- bw_theta_22(; bw_theta_start_22) -->
+    <Output valueReference="82" dependencies="292"/> <!-- bw_theta_23(; bw_theta_start_23) -->
+    <Output valueReference="83" dependencies="256 257 258 259 260 261"/> <!-- bw_rho(; bw_rho_1, bw_rho_2, bw_rho_3, bw_rho_4, bw_rho_5, bw_rho_6) -->
     <Output valueReference="1002" dependencies=""/> <!-- bw_selected() -->
     <!-- u_hat is the input v itself for identifier_model = 1, 2 -->
     <Output valueReference="84" dependencies="2"/> <!-- u_hat(v) -->
     <!-- the xdot*u_hat^2 term of the Bouc-Wen bank -->
     <Output valueReference="85" dependencies="1"/> <!-- d2F_hat_dv2(xdot) -->
     <!-- the steady-voltage map at x, xdot inverted at F_desired; the fallback compares F_desired with F (x, xdot) or F_measured -->
-    <Output valueReference="86" dependencies="0 1 3 4"/> <!-- v_inverse(x, xdot, F_measured, F_desired) -->
+    <Output valueReference="86" dependencies="0 1 3 4 100 101 102 103 104 105 106 107 108 1000 220 221 222 223 301"/> <!-- v_inverse(x, xdot, F_measured, F_desired; c0a, c0b, k0, c1a, c1b, k1, x0, alpha_a, alpha_b, identifier_source, bank_rate_1, bank_rate_2, bank_rate_3, bank_rate_4, v_max) -->
 
     <!-- Initialization Mode, from the FMI 2.0 <InitialUnknowns>: the knowns each output depends on -->
     <!-- At the start y = x, z = 0, u = 0: F = c1a*c0a*xdot/(c0a + c1a) + k1*(x - x0) -->

@@ -62,10 +62,10 @@ OPTIONS:
                            observer bank (four fixed-rate observers, 20-term regressor) or
                            the Bouc-Wen bank (six models of six Bouc-Wen observers with
                            online model selection, docs/model.md §8)
-  --lambda L               forgetting factor, 0 < L <= 1 (default 0.999; both identifiers)
-  --sample-period TS       identifier sample period in s (default 0.001; both)
+  --lambda L               forgetting factor, 0 < L <= 1 (default 0.999; every identifier)
+  --sample-period TS       identifier sample period in s (default 0.001; every identifier)
   --excitation-min E       dead zone: skip RLS updates whose excitation is below E
-                           (default 1, 0 = off; both, docs/model.md §3 and §7)
+                           (default 1, 0 = off; every identifier, docs/model.md §3, §7, §8)
   --freeze                 identification off (the estimate held at its start values)
   --sigma2 S               paper identifier: the known sigma2 in N*s/m (default 2060)
   --theta-start A,B,C,D    paper identifier: initial estimate (default 0,0,0,0)

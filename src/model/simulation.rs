@@ -194,7 +194,7 @@ impl Default for Config {
 /// v_max must be finite and ≥ 0 (also checked when it is tuned during a run).
 pub(crate) fn check_v_max(v_max: f64) -> Result<(), ParameterError> {
     check("v_max", v_max, ">= 0 and finite", |v| {
-        v >= 0.0 && v <= f64::MAX
+        (0.0..=f64::MAX).contains(&v)
     })
 }
 

@@ -422,6 +422,7 @@ fn nominal(name: &str, x: f64) -> bool {
         "xdot" => x.abs() <= 1.0,
         "v" => (-1.0..=5.0).contains(&x),
         "F_measured" => x.is_nan() || x.abs() <= 1e4,
+        "F_desired" => x.abs() <= 1e4,
         "lambda" => (0.9..=1.0).contains(&x),
         "tolerance" => (1e-14..=1e-4).contains(&x),
         "identification_enabled" | "identifier_source" | "identifier_model" => true,
@@ -528,6 +529,8 @@ pub struct Stats {
     pub steps_ok: u64,
     /// Steps taken with identifier_model = 2 (the observer bank).
     pub bank_steps_ok: u64,
+    /// Steps taken with identifier_model = 3 (the Bouc-Wen bank).
+    pub bw_steps_ok: u64,
     pub steps_skipped: u64,
     pub instances: u64,
     pub handles_issued: u64,
@@ -556,6 +559,7 @@ impl Stats {
         self.probes += o.probes;
         self.steps_ok += o.steps_ok;
         self.bank_steps_ok += o.bank_steps_ok;
+        self.bw_steps_ok += o.bw_steps_ok;
         self.steps_skipped += o.steps_skipped;
         self.instances += o.instances;
         self.handles_issued += o.handles_issued;
@@ -746,6 +750,7 @@ impl<'s, S: Source> Interp<'s, S> {
                 "xdot" => 2.0 * u - 1.0,
                 "v" => 3.0 * u,
                 "F_measured" => 4000.0 * (2.0 * u - 1.0),
+                "F_desired" => 2000.0 * (2.0 * u - 1.0),
                 "lambda" => 0.95 + 0.05 * u,
                 _ => match start {
                     Some(s) => s * [1.0, 1.0, 1.1, 0.9, 2.0, 0.5][self.below(6)],
@@ -2165,12 +2170,24 @@ impl<'s, S: Source> Interp<'s, S> {
         let ver = self.slots[k].ver;
         let mut out = vec![SENTINEL_I; n.max(nv)];
         let positions: Vec<Option<usize>> = vrs.iter().map(|&r| self.lookup(ty, r)).collect();
+        // bw_selected, the Integer output: in initialization mode it comes from a provisional
+        // run, which inconsistent parameters refuse (as for the Real outputs)
+        let any_output = positions
+            .iter()
+            .any(|p| p.is_some_and(|p| VARIABLES[p].causality == Causality::Output));
+        let m = &self.slots[k].model;
         let ex = if nv != n {
             REJECT
         } else if n == 0 {
             SUCCEED
         } else if null_vr || null_out || positions.iter().any(Option::is_none) {
             REJECT
+        } else if any_output && m.state == InitializationMode {
+            match (m.exact, m.consistent()) {
+                (true, Some(true)) => SUCCEED,
+                (true, Some(false)) => REJECT,
+                _ => SUCCEED.or(REJECT),
+            }
         } else {
             SUCCEED
         };
@@ -2224,10 +2241,11 @@ impl<'s, S: Source> Interp<'s, S> {
             for (i, p) in positions.iter().enumerate() {
                 let p = p.expect("known");
                 let x = out[i];
-                let valid = if ty == VarType::Integer {
-                    x == 1 || x == 2
-                } else {
-                    x == 0 || x == 1
+                let valid = match (ty, VARIABLES[p].name) {
+                    (VarType::Integer, "identifier_model") => (1..=3).contains(&x),
+                    (VarType::Integer, "bw_selected") => (0..=6).contains(&x),
+                    (VarType::Integer, _) => x == 1 || x == 2,
+                    _ => x == 0 || x == 1,
                 };
                 if !valid {
                     self.fail(format!("{f:?}: {} = {x}", VARIABLES[p].name));
@@ -2396,7 +2414,7 @@ impl<'s, S: Source> Interp<'s, S> {
         let vrs = self.vrs(k, ty, false);
         let n = vrs.len();
         let values: Vec<i32> = (0..n)
-            .map(|_| [1, 2, 0, 1, 2, 3, -1, i32::MAX, i32::MIN][self.below(9)])
+            .map(|_| [1, 2, 0, 1, 2, 3, 3, 4, -1, i32::MAX, i32::MIN][self.below(11)])
             .collect();
         let null_vr = n > 0 && self.null_array();
         let null_val = n > 0 && self.null_array();
@@ -2412,7 +2430,14 @@ impl<'s, S: Source> Interp<'s, S> {
                     if m.state == StepComplete && v.variability != Variability::Tunable {
                         reject = true;
                     }
-                    if ty == VarType::Integer && !(x == 1 || x == 2) {
+                    if v.causality == Causality::Output {
+                        reject = true;
+                    }
+                    let valid = match v.name {
+                        "identifier_model" => (1..=3).contains(&x),
+                        _ => x == 1 || x == 2,
+                    };
+                    if ty == VarType::Integer && !valid {
                         reject = true;
                     }
                 }
@@ -2845,8 +2870,10 @@ impl<'s, S: Source> Interp<'s, S> {
         }
         if outcome == Outcome::Ok {
             self.stats.steps_ok += 1;
-            if self.slots[k].model.vals[position("identifier_model")] == Some(2.0) {
-                self.stats.bank_steps_ok += 1;
+            match self.slots[k].model.vals[position("identifier_model")] {
+                Some(2.0) => self.stats.bank_steps_ok += 1,
+                Some(3.0) => self.stats.bw_steps_ok += 1,
+                _ => {}
             }
             // the FMU steps from the master's communication point (accepted within the
             // tolerance), not from its own time
@@ -2913,6 +2940,7 @@ impl<'s, S: Source> Interp<'s, S> {
             position("xdot"),
             position("v"),
             position("F_measured"),
+            position("F_desired"),
         ];
         let in_vrs: Vec<u32> = inputs.iter().map(|&p| VARIABLES[p].vr).collect();
         let out_vrs: Vec<u32> = VARIABLES
@@ -2932,7 +2960,13 @@ impl<'s, S: Source> Interp<'s, S> {
             let x = amplitude * (omega * t).sin();
             let xdot = amplitude * omega * (omega * t).cos();
             let v = 2.0 * (3.0 * t).sin().abs();
-            self.set_real(k, &in_vrs, &[x, xdot, v, 100.0 * xdot], (false, false), 4);
+            self.set_real(
+                k,
+                &in_vrs,
+                &[x, xdot, v, 100.0 * xdot, 300.0 * (5.0 * t).cos()],
+                (false, false),
+                5,
+            );
             self.do_step(k, t, h, None);
             self.get_real(k, &out_vrs, true);
         }

@@ -173,7 +173,7 @@ mod tests {
     fn communication_points() -> Vec<Simulation> {
         let mut points = Vec::new();
         for preset in Preset::ALL {
-            for model in [IdentifierModel::Paper, IdentifierModel::Bank] {
+            for model in IdentifierModel::ALL {
                 for source in [ForceSource::Plant, ForceSource::Measured] {
                     let mut config = Config {
                         plant: preset.parameters(),
@@ -186,6 +186,7 @@ mod tests {
                         xdot: 0.07 * (7.0 * t).cos() + 0.092 * (23.0 * t).cos(),
                         v: if (t * 3.0).fract() < 0.5 { 1.5 } else { 0.25 },
                         f_measured: 400.0 * (11.0 * t).sin(),
+                        f_desired: 300.0 * (5.0 * t).cos(),
                     };
                     let mut sim = Simulation::new(config, 0.0, inputs(0.0)).unwrap();
                     points.push(sim.clone()); // before the first sample
@@ -250,7 +251,8 @@ mod tests {
                         Binding::Identifier(IdentifierVar::Model) => {
                             config.identifier_model = match config.identifier_model {
                                 IdentifierModel::Paper => IdentifierModel::Bank,
-                                IdentifierModel::Bank => IdentifierModel::Paper,
+                                IdentifierModel::Bank => IdentifierModel::BoucWen,
+                                IdentifierModel::BoucWen => IdentifierModel::Paper,
                             }
                         }
                         _ => unreachable!("{}", p.name),
@@ -263,10 +265,29 @@ mod tests {
                 }
             }
         }
-        let declared: BTreeMap<usize, BTreeSet<usize>> = OUTPUT_PARAMETERS
+        let mut declared: BTreeMap<usize, BTreeSet<usize>> = OUTPUT_PARAMETERS
             .iter()
             .map(|(o, ps)| (*o, ps.iter().copied().collect()))
             .collect();
+        // v_inverse's fallback switches on the sign of (F_desired − F)·F: it depends on F's
+        // parameters, but a 10 % change shows only where the switch flips. There the
+        // declaration must cover what is measured, and add F's parameters and nothing else.
+        let v_inverse = VARIABLES
+            .iter()
+            .position(|v| v.name == "v_inverse")
+            .unwrap();
+        let f_position = VARIABLES.iter().position(|v| v.name == "F").unwrap();
+        let seen = measured.remove(&v_inverse).unwrap_or_default();
+        let stated = declared.remove(&v_inverse).unwrap_or_default();
+        assert!(
+            seen.is_subset(&stated),
+            "v_inverse: measured {seen:?} not within the declared {stated:?}"
+        );
+        let extra: BTreeSet<usize> = stated.difference(&seen).copied().collect();
+        assert!(
+            extra.is_subset(&declared[&f_position]),
+            "v_inverse declares more than F's parameters beyond what is measured: {extra:?}"
+        );
         let names = |m: &BTreeMap<usize, BTreeSet<usize>>| -> Vec<String> {
             m.iter()
                 .map(|(o, ps)| {

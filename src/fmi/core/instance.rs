@@ -1106,6 +1106,7 @@ mod tests {
             xdot: 0.1,
             v: 0.5,
             f_measured: 0.0,
+            f_desired: 0.0,
         };
         let mut reference = Simulation::new(Config::default(), 0.0, inputs).unwrap();
         reference.set_input_derivatives(d).unwrap();
@@ -1152,7 +1153,17 @@ mod tests {
         let outputs_of = |inst: &mut Instance| -> Vec<f64> {
             description::OUTPUTS
                 .iter()
-                .map(|u| get(inst, description::VARIABLES[u.position].name))
+                .map(|u| {
+                    let v = &description::VARIABLES[u.position];
+                    match v.ty {
+                        VarType::Integer => {
+                            let mut x = [0];
+                            inst.get_integer(&[v.vr], &mut x).unwrap();
+                            f64::from(x[0])
+                        }
+                        _ => get(inst, v.name),
+                    }
+                })
                 .collect()
         };
         let base_inputs = [
@@ -1163,6 +1174,7 @@ mod tests {
         ];
         let bank_theta_start: Vec<(String, f64)> = (1..=20)
             .map(|i| (format!("bank_theta_start_{i}"), 10.0 * i as f64 + 3.0))
+            .chain((1..=23).map(|i| (format!("bw_theta_start_{i}"), 7.0 * i as f64 - 2.0)))
             .collect();
         let nonzero: Vec<(&str, f64)> = [
             ("k1", 500.0),
@@ -1179,7 +1191,7 @@ mod tests {
         let n = description::VARIABLES.len();
         let mut observed_initial = vec![vec![false; n]; n_initial];
         let mut observed_outputs = vec![vec![false; n]; n_outputs];
-        for model in [1, 2] {
+        for model in [1, 2, 3] {
             let configured = |inst: &mut Instance| {
                 for (n, x) in base_inputs.iter().chain(&nonzero) {
                     inst.set_real(&[vr(n)], &[*x]).unwrap();
@@ -1267,6 +1279,13 @@ mod tests {
             for (u, seen) in unknowns.iter().zip(observed) {
                 for (p, known) in description::VARIABLES.iter().enumerate() {
                     let declared = u.dependencies.contains(&p);
+                    // v_inverse's fallback (a flat map) is a switch on the sign of
+                    // (F_desired − F_fit)·F_fit: F_fit's inputs and parameters are declared,
+                    // and change it only where the switch flips (see
+                    // v_inverse_falls_back_on_the_fitted_force). Declared ⊇ observed there.
+                    if description::VARIABLES[u.position].name == "v_inverse" && declared {
+                        continue;
+                    }
                     assert_eq!(
                         declared,
                         seen[p],
@@ -1277,6 +1296,35 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// Without voltage sensitivity (θ̂ = 0) v_inverse is the clipped-optimal rule on the force
+    /// the identifier fits: F_measured with identifier_source = 2, the plant's F otherwise.
+    #[test]
+    fn v_inverse_falls_back_on_the_fitted_force() {
+        for model in [1, 2, 3] {
+            let mut inst = instance();
+            inst.set_integer(
+                &[vr("identifier_model"), vr("identifier_source")],
+                &[model, 2],
+            )
+            .unwrap();
+            inst.enter_initialization_mode().unwrap();
+            inst.exit_initialization_mode().unwrap();
+            let at = |inst: &mut Instance, f_measured: f64, f_desired: f64| {
+                inst.set_real(
+                    &[vr("xdot"), vr("F_measured"), vr("F_desired")],
+                    &[0.05, f_measured, f_desired],
+                )
+                .unwrap();
+                get(inst, "v_inverse")
+            };
+            assert_eq!(at(&mut inst, 100.0, 200.0), 2.25, "model {model}");
+            assert_eq!(at(&mut inst, 300.0, 200.0), 0.0, "model {model}");
+            assert_eq!(at(&mut inst, -100.0, -200.0), 2.25, "model {model}");
+            inst.set_real(&[vr("v_max")], &[1.5]).unwrap();
+            assert_eq!(at(&mut inst, 100.0, 200.0), 1.5, "model {model}");
         }
     }
 }

@@ -323,15 +323,22 @@ mod tests {
             deserialize(&fmi2, Api::Fmi3).unwrap_err(),
             SnapshotError::OtherApi(Api::Fmi2)
         );
-        // FMI 3.0 has no format 1 (that is FMI 2.0's, before the bank)
+        // FMI 3.0 has no format 3 (that is FMI 2.0's current one)
         let mut relabelled = fmi3.clone();
-        relabelled[8..12].copy_from_slice(&2u32.to_le_bytes());
+        relabelled[8..12].copy_from_slice(&3u32.to_le_bytes());
         assert!(matches!(
             deserialize(&relabelled, Api::Fmi3).unwrap_err(),
             SnapshotError::Version {
-                found: 2,
-                current: 1
+                found: 3,
+                current: 2
             }
+        ));
+        // a current payload labelled as the previous format is refused (not its GUID)
+        let mut relabelled = fmi3.clone();
+        relabelled[8..12].copy_from_slice(&1u32.to_le_bytes());
+        assert!(matches!(
+            deserialize(&relabelled, Api::Fmi3).unwrap_err(),
+            SnapshotError::OtherModel { .. }
         ));
     }
 

@@ -7,7 +7,7 @@
 //! offset. Here no estimate feeds back into an observer: each ẑ_j is a fixed filter of the
 //! motion, so the regressor is known exactly and RLS solves a linear problem. The
 //! physically meaningful quantities are the recovered yield force, post-yield damping,
-//! stiffness and offset ([`SlidingValues`]), and the inverse model ([`InverseModel`]).
+//! stiffness and offset ([`SlidingValues`]), and the inverse model ([`SteadyMap`]).
 //!
 //! Everything is on the stack (static nalgebra matrices): a sample allocates nothing.
 
@@ -255,6 +255,8 @@ impl BankIdentifier {
             error,
             shared.forgetting_factor,
             settings.covariance_trace_max,
+            // no bound: the bank's results are those of the release that introduced it
+            f64::INFINITY,
         );
         if !applied {
             self.skipped_samples += 1;

@@ -54,6 +54,12 @@ pub mod reference {
     pub const F: f64 = 1000.0;
 }
 
+/// The most one sample may shrink a model's covariance along its regressor (uᵀ·P·u/λ): a
+/// sample beyond it is skipped (counted). Along the paper's experiments uᵀ·P·u stays below
+/// about 3e4 (P(0) = 100·I, |u|² ≲ 300); a voltage spike of 1e6 V gives 1e24 through the û²
+/// terms, and the update would leave P indefinite by rounding.
+const INFORMATION_MAX: f64 = 1e8;
+
 /// Observer states are kept within this distance of ±1 before `atanh` (docs/model.md §8).
 const W_LIMIT: f64 = 1.0 - 1e-15;
 
@@ -346,6 +352,7 @@ impl BwIdentifier {
                     scaled_target - prediction,
                     shared.forgetting_factor,
                     settings.covariance_trace_max,
+                    INFORMATION_MAX,
                 )
             {
                 skipped = true;

@@ -1,6 +1,6 @@
 //! The identifiers, behind one interface: the paper's LuGre identifier (docs/model.md §2-3,
 //! [`paper`]), the observer bank (§7, [`bank`]) and the Bouc-Wen bank with online model
-//! selection (§8, [`bw`]), with the scaled RLS that the two banks share ([`rls`]).
+//! selection (§8, [`bw`]), with the scaled RLS that the two banks share (`rls`).
 //!
 //! The simulation holds one [`Running`] and calls only its methods: one sample, the latest
 //! prediction and error, the steady-voltage map and its inverse ([`SteadyMap`]), the recovered
@@ -123,7 +123,7 @@ impl SteadyMap {
     /// Dyke et al.: v_max if (F_desired − F_fit)·F_fit > 0, else 0, with F_fit the force the
     /// identifier fits at this point. Always finite, in [0, v_max].
     pub fn v_inverse(&self, f_desired: f64, v_max: f64, f_fit: f64) -> f64 {
-        if !(v_max > 0.0 && v_max.is_finite()) || !f_desired.is_finite() {
+        if !(v_max > 0.0 && v_max.is_finite() && f_desired.is_finite()) {
             return 0.0;
         }
         let (a, b, c) = (0.5 * self.d2f_hat_dv2, self.df_hat_dv, self.f_hat_v0);
@@ -183,6 +183,9 @@ pub struct Settings<'a> {
 
 /// The running identifier's state beyond the paper identifier's, which lives in the run: one
 /// variant per model.
+// The bank's 3.4 kB inline, as before this enum: no indirection on its step path; the
+// Bouc-Wen bank's 25 kB boxed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Running {
     /// The paper's identifier (its state is the run's `Identifier`).

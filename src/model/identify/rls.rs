@@ -21,7 +21,11 @@ pub fn updates(target: f64, enabled: bool, excitation: f64, excitation_min: f64)
 /// regressor `u` and the scaled a-priori error `error` (Eq. 14): L = P·u/(λ + uᵀ·P·u),
 /// θ += L·e, P = (P − L·uᵀ·P)/λ, with P scaled down to trace `trace_max` when it would exceed
 /// it (without excitation P grows as λ^(−k)). Returns false, and leaves both untouched, when
-/// the update is not representable (θ not finite, or P's new diagonal not finite and positive).
+/// the update is not representable (θ not finite, or P's new diagonal not finite and positive),
+/// and, where `information_max` is finite, when uᵀ·P·u is negative or above
+/// `information_max`·λ: such a sample would shrink P along u by more than that factor at once,
+/// and the rounding of P − (P·u)(P·u)ᵀ/d then leaves P indefinite (a 1e6 V spike through the
+/// Bouc-Wen bank's û² terms did).
 #[inline(always)]
 pub fn update<const N: usize>(
     theta: &mut SVector<f64, N>,
@@ -30,12 +34,19 @@ pub fn update<const N: usize>(
     error: f64,
     lambda: f64,
     trace_max: f64,
+    information_max: f64,
 ) -> bool {
     // L = P·u / (λ + uᵀ·P·u); θs += L·e. By reference: `covariance * u` copies the matrix first
     // (callgrind: a 330-instruction memcpy per sample at N = 20), which clippy misses.
     #[allow(clippy::op_ref)]
     let pu = &*covariance * u;
-    let denominator = lambda + u.dot(&pu);
+    let information = u.dot(&pu);
+    if information_max.is_finite()
+        && !(information >= 0.0 && information <= information_max * lambda)
+    {
+        return false;
+    }
+    let denominator = lambda + information;
     let gain = pu / denominator;
     let next_theta = *theta + gain * error;
     // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as (P_ij − (q_i·q_j)/d)·f:
