@@ -4,9 +4,10 @@
  * API, for the FMI 3 / FMI 2 instruction ratio.
  *
  *   cc -O2 -o target/fmi3_vs_fmi2 benches/fmi3_vs_fmi2.c -ldl -lm
- *   target/fmi3_vs_fmi2 LIBRARY GUID fmi2|fmi3 SECONDS STEP [bank]
+ *   target/fmi3_vs_fmi2 LIBRARY GUID fmi2|fmi3 SECONDS STEP [bank|bw]
  *
- * (alvarez2002, the FMU's start values; `bank`: identifier_model = 2, the observer bank)
+ * (alvarez2002, the FMU's start values; `bank`: identifier_model = 2, the observer bank; `bw`:
+ * identifier_model = 3, the Bouc-Wen bank)
  */
 #include <dlfcn.h>
 #include <math.h>
@@ -53,8 +54,8 @@ static void fail(const char *what) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 6 && !(argc == 7 && strcmp(argv[6], "bank") == 0)) {
-        fprintf(stderr, "usage: %s LIBRARY GUID fmi2|fmi3 SECONDS STEP [bank]\n", argv[0]);
+    if (argc != 6 && !(argc == 7 && (strcmp(argv[6], "bank") == 0 || strcmp(argv[6], "bw") == 0))) {
+        fprintf(stderr, "usage: %s LIBRARY GUID fmi2|fmi3 SECONDS STEP [bank|bw]\n", argv[0]);
         return 2;
     }
     void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
@@ -67,7 +68,7 @@ int main(int argc, char **argv) {
     double seconds = atof(argv[4]), h = atof(argv[5]);
     long steps = lround(seconds / h);
     const unsigned in_vr[3] = {0, 1, 2}, out_vr[1] = {10}, model_vr[1] = {1001};
-    const int bank[1] = {2};
+    const int bank[1] = {argc == 7 && strcmp(argv[6], "bw") == 0 ? 3 : 2};
     bool use_bank = argc == 7;
     double in[3], out[1], checksum = 0.0;
     void *c;

@@ -11,9 +11,9 @@
  * Each name=value is set before initialisation with fmi2SetReal, fmi2SetInteger or
  * fmi2SetBoolean, as the variable's type in the model description says (a Boolean as 0/1 or
  * false/true). The four estimates read after F are theta1..4 (the paper's identifier), or with
- * identifier_model=2 (the observer bank, whose theta1..4 stay at their start values) its
- * recovered yield_force, post_yield_damping, stiffness_hat and force_offset, as
- * benches/common/mod.rs reads them.
+ * identifier_model=2 or 3 (the observer bank or the Bouc-Wen bank, whose theta1..4 stay at their
+ * start values) its recovered yield_force, post_yield_damping, stiffness_hat and force_offset,
+ * as benches/common/mod.rs reads them.
  *
  * Build and run by scripts/bench. Only libc, libdl and libm.
  */
@@ -159,7 +159,7 @@ int main(int argc, char **argv) {
     fmi2Component c = instantiate("harness", 1 /* fmi2CoSimulation */, guid, "", &callbacks, 0, 0);
     if (!c) { fprintf(stderr, "fmi2Instantiate failed\n"); return 1; }
     check(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
-    int bank = 0; /* identifier_model=2: read the bank's recovered quantities */
+    int bank = 0; /* identifier_model=2 or 3: read the bank's recovered quantities */
     for (int i = 5; i < argc; i++) {
         char name[64];
         const char *eq = strchr(argv[i], '=');
@@ -176,7 +176,7 @@ int main(int argc, char **argv) {
         } else if (strcmp(type, "Integer") == 0) {
             fmi2Integer value = atoi(text);
             check(set_integer(c, &r, 1, &value), name);
-            if (strcmp(name, "identifier_model") == 0) bank = value == 2;
+            if (strcmp(name, "identifier_model") == 0) bank = value == 2 || value == 3;
         } else if (strcmp(type, "Boolean") == 0) {
             fmi2Boolean value = strcmp(text, "true") == 0 || atoi(text) != 0;
             check(set_boolean(c, &r, 1, &value), name);

@@ -1,24 +1,26 @@
 #!/usr/bin/env python3
 """Reproduces Alvarez & Jiménez (2002), Section 4, through the packaged MRDamper.fmu (fmpy), with
-the paper's LuGre identifier and the observer bank of docs/model.md §7 side by side.
+the paper's LuGre identifier, the observer bank of docs/model.md §7 and the Bouc-Wen bank of
+docs/model.md §8 side by side.
 
-For each plant preset (alvarez2002, spencer1997) and identifier (paper, bank):
+For each plant preset (alvarez2002, spencer1997) and identifier (paper, bank, bw):
   experiment 1 (identification): x = 1.15 sin(8.6πt) cm, v = |sin(1.2πt)| V, 36 s, online RLS;
   experiment 2 (validation): θ̂ frozen at the end of experiment 1 (theta*_start for the paper's
-  model, bank_theta_start_* for the bank; identification off), x = 1.5 sin(5πt) cm at 0.75, 1.5,
-  2.25 V (4 s each, one continuous run);
+  model, bank_theta_start_* for the bank, bw_theta_start_* with every bw_rho_m = the reported ρ
+  for the Bouc-Wen bank; identification off), x = 1.5 sin(5πt) cm at 0.75, 1.5, 2.25 V (4 s
+  each, one continuous run);
   the broadband scenario (five sines, voltage steps, 20 s, identification on; docs/results.md).
 Writes to --out-dir (default docs/): the figures equivalent to the paper's Figs. 2-6 per preset
-(paper_<preset>_fig2_force.png ... fig6_force_velocity.png, both identifiers in each; Fig. 3 as
-paper_<preset>_fig3_theta.png for the paper's θ̂ and paper_<preset>_fig3_bank_recovered.png for
-the bank), paper_recovered.png (F_y(v), c(v) of both against the plant), paper_broadband.png,
-paper_overview.png, and the numbers in results.json and results.md (rounded to 7 significant
-digits: the files are the same bytes run to run). When the reference CLI
-(target/release/mrdamper) is there, the same runs go through it and its numbers are recorded next
-to the FMU's (they must agree).
+(paper_<preset>_fig2_force.png ... fig6_force_velocity.png, all identifiers in each; Fig. 3 as
+paper_<preset>_fig3_theta.png for the paper's θ̂, paper_<preset>_fig3_bank_recovered.png for
+the bank and paper_<preset>_fig3_bw_recovered.png for the Bouc-Wen bank), paper_recovered.png
+(F_y(v), c(v) of each against the plant), paper_broadband.png, paper_overview.png, and the
+numbers in results.json and results.md (rounded to 7 significant digits: the files are the same
+bytes run to run). When the reference CLI (target/release/mrdamper) is there, the same runs go
+through it and its numbers are recorded next to the FMU's (they must agree).
 
-    python examples/paper.py                       # both presets and identifiers, into docs/
-    python examples/paper.py --presets spencer1997 --identifiers bank --no-figures
+    python examples/paper.py                       # both presets, all identifiers, into docs/
+    python examples/paper.py --presets spencer1997 --identifiers bank bw --no-figures
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 try:
@@ -51,6 +55,11 @@ BANK_TERMS = [t for j in range(1, 5) for t in (f"ẑ{j}", f"ẑ{j}·v", f"−|�
     ["ẋ", "ẋ·v", "x", "1"]
 BANK_UNITS = [u for _ in range(4) for u in ("N/m", "N/(m·V)", "N·s/m²", "N·s/(m²·V)")] + \
     ["N·s/m", "N·s/(m·V)", "N/m", "N"]
+# Term names of the Bouc-Wen bank's θ (docs/model.md §8 order) and their units.
+BW_TERMS = [t for j in range(1, 7) for t in (f"w{j}", f"w{j}·û", f"w{j}·û²")] + ["ẋ", "ẋ·û", "ẋ·û²", "x", "1"]
+BW_UNITS = [u for _ in range(6) for u in ("N", "N/V", "N/V²")] + ["N·s/m", "N·s/(m·V)", "N·s/(m·V²)", "N/m", "N"]
+# results.json's key of each identifier's final θ̂
+THETA_KEY = {"paper": "theta", "bank": "bank_theta", "bw": "bw_theta"}
 
 
 def rounded(obj, sig: int = SIGNIFICANT):
@@ -67,14 +76,16 @@ def rounded(obj, sig: int = SIGNIFICANT):
 
 
 def recovered_numbers(theta, identifier: str) -> dict:
-    """F_y and c at 0, 1, 2.25 V (and k, f0 for the bank) from a final θ̂."""
-    if identifier == "bank":
+    """F_y and c at 0, 1, 2.25 V (and k, f0 for the banks) from a final θ̂."""
+    if identifier == "bw":
+        r = mr.bw_recovered(theta, list(RECOVERED_VOLTAGES))
+    elif identifier == "bank":
         r = mr.bank_recovered(theta, list(RECOVERED_VOLTAGES))
     else:
         r = mr.paper_recovered(theta, list(RECOVERED_VOLTAGES))
     out = {"yield_force": dict(zip(RVOLTS, map(float, r["yield_force"]))),
            "post_yield_damping": dict(zip(RVOLTS, map(float, r["post_yield_damping"])))}
-    if identifier == "bank":
+    if identifier in ("bank", "bw"):
         out["stiffness"] = float(r["stiffness"][0])
         out["force_offset"] = float(r["force_offset"][0])
     return out
@@ -89,31 +100,49 @@ def plant_numbers(preset: str) -> dict:
 
 
 def final_theta(result, identifier: str) -> list[float]:
+    if identifier == "bw":
+        return mr.final_bw_theta(result)
     return mr.final_bank_theta(result) if identifier == "bank" else mr.final_theta(result)
 
 
 def summarize(identifier: str, exp1, exp2, broadband) -> dict:
     """The numbers of one preset × identifier from its three runs (FMU or core CSVs)."""
     theta = final_theta(exp1, identifier)
-    e1 = {"nrmse": mr.nrmse_exp1(exp1)}
-    if identifier == "bank":
-        e1["bank_theta"] = theta
-    else:
-        e1["theta"] = theta
+    e1 = {"nrmse": mr.nrmse_exp1(exp1), THETA_KEY[identifier]: theta}
+    if identifier == "paper":
         e1.update({k: float(exp1[k][-1]) for k in ("sigma0", "sigma1", "a0", "a1")})
+    if identifier == "bw":
+        # ρ of the reported model at the end, and on how many samples of 6-36 s each model was reported
+        e1["bw_rho"] = mr.final_bw_rho(exp1)
+        ts = mr.sample_times(exp1)
+        with np.errstate(invalid="ignore"):
+            window = (ts >= mr.run.EXP1_NRMSE_WINDOW[0] - 1e-12) & (ts <= mr.run.EXP1_NRMSE_WINDOW[1] + 1e-12)
+        sel = np.asarray(exp1["bw_selected"])[window].astype(int)
+        e1["bw_selected_share"] = [float(np.mean(sel == m)) for m in range(1, len(mr.BW_RHOS) + 1)]
     e1["recovered"] = recovered_numbers(theta, identifier)
     bb = {"nrmse": mr.nrmse_broadband(broadband),
           "recovered": recovered_numbers(final_theta(broadband, identifier), identifier)}
+    if identifier == "bw":
+        bb["bw_rho"] = mr.final_bw_rho(broadband)
     return {"exp1": e1, "exp2": {"nrmse": dict(zip(VOLTS, mr.nrmse_exp2(exp2)))}, "broadband": bb}
 
 
 def run_fmu(preset: str, identifier: str, step: float, fmu, progress) -> tuple[dict, dict]:
     exp1 = mr.run_paper_exp1(preset, step, fmu=fmu, progress=progress, identifier=identifier)
+    rho = mr.final_bw_rho(exp1) if identifier == "bw" else None
     exp2 = mr.run_paper_exp2(preset, final_theta(exp1, identifier), step, fmu=fmu, progress=progress,
-                             identifier=identifier)
+                             identifier=identifier, rho=rho)
     bb = mr.run_broadband(preset, step, fmu=fmu, progress=progress, identifier=identifier)
     runs = {"exp1": exp1, "exp2": exp2, "broadband": bb}
     return runs, summarize(identifier, exp1, exp2, bb)
+
+
+# The columns of the CLI's CSVs that ``summarize`` reads (the CSVs have 75)
+CORE_COLUMNS = {
+    "paper": ["time", "F_hat", "F_error", *mr.THETA, "sigma0", "sigma1", "a0", "a1"],
+    "bank": ["time", "F_hat", "F_error", *mr.BANK_THETA],
+    "bw": ["time", "F_hat", "F_error", *mr.BW_THETA, "bw_rho", "bw_selected"],
+}
 
 
 class CoreRuns:
@@ -143,7 +172,7 @@ class CoreRuns:
         self._thread.join()
         if self.error is not None:
             raise RuntimeError(f"the reference CLI failed: {self.error}") from self.error
-        runs = {exp: mr.read_csv(self.csv[(preset, ident, exp)]) for exp, _ in SCENARIOS}
+        runs = {exp: mr.read_csv(self.csv[(preset, ident, exp)], columns=CORE_COLUMNS[ident]) for exp, _ in SCENARIOS}
         return summarize(ident, runs["exp1"], runs["exp2"], runs["broadband"])
 
 
@@ -154,7 +183,7 @@ def _all_nrmse(r: dict) -> list[float]:
 def agreement(fmu: dict, core: dict) -> dict:
     """Largest differences FMU − core: NRMSE (absolute) and θ̂ (relative to the largest |θ̂|)."""
     d_nrmse = max(abs(a - b) for a, b in zip(_all_nrmse(fmu), _all_nrmse(core)))
-    key = "bank_theta" if "bank_theta" in fmu["exp1"] else "theta"
+    key = next(k for k in THETA_KEY.values() if k in fmu["exp1"])
     th_f, th_c = fmu["exp1"][key], core["exp1"][key]
     scale = max(abs(x) for x in th_c) or 1.0
     d_theta = max(abs(a - b) for a, b in zip(th_f, th_c)) / scale
@@ -175,6 +204,9 @@ def write_figures(out: Path, preset: str, runs: dict, core: dict | None) -> list
     if "bank" in runs:
         paths.append(plots.save(plots.fig_exp1_bank_recovered(runs["bank"]["exp1"], preset),
                                 out / f"paper_{preset}_fig3_bank_recovered.png"))
+    if "bw" in runs:
+        paths.append(plots.save(plots.fig_exp1_bw_recovered(runs["bw"]["exp1"], preset),
+                                out / f"paper_{preset}_fig3_bw_recovered.png"))
     paths += [
         plots.save(plots.fig_exp2_force(per("exp2"), preset), out / f"paper_{preset}_fig4_exp2_force.png"),
         plots.save(plots.fig_exp2_force_displacement(per("exp2"), preset), out / f"paper_{preset}_fig5_force_displacement.png"),
@@ -191,6 +223,8 @@ def figure_names(presets, identifiers) -> list[str]:
             names.append(f"paper_{p}_fig3_theta.png")
         if "bank" in identifiers:
             names.append(f"paper_{p}_fig3_bank_recovered.png")
+        if "bw" in identifiers:
+            names.append(f"paper_{p}_fig3_bw_recovered.png")
         names += [f"paper_{p}_fig4_exp2_force.png", f"paper_{p}_fig5_force_displacement.png",
                   f"paper_{p}_fig6_force_velocity.png"]
     return names + ["paper_recovered.png", "paper_broadband.png", "paper_overview.png"]
@@ -232,14 +266,18 @@ def markdown(results: dict) -> str:
         "# Paper reproduction through MRDamper.fmu: numbers", "",
         "Generated by `python examples/paper.py` (do not edit; numbers rounded to "
         f"{SIGNIFICANT} significant digits in results.json). Alvarez & Jiménez (2002), Section 4, with "
-        "two identifier models (FMU parameter `identifier_model`): **paper** = the paper's LuGre "
+        "three identifier models (FMU parameter `identifier_model`): **paper** = the paper's LuGre "
         "identifier (Eqs. 6-17, docs/model.md §3), **bank** = the observer bank of docs/model.md §7 (four "
-        "fixed-rate observers, 20-term regressor). Experiment 1: 36 s identification, NRMSE = "
+        "fixed-rate observers, 20-term regressor), **bw** = the Bouc-Wen bank of docs/model.md §8 (six "
+        "models, each with six Bouc-Wen observers driven by ẋ − ρ_m·(F̂ − f̂0) and a 23-term regressor "
+        "in the identifier's own filtered voltage û; the model with the smallest recent a-priori error "
+        "is reported). Experiment 1: 36 s identification, NRMSE = "
         "RMS(F̂ − F)/RMS(F) of the a-priori prediction over 6-36 s; experiment 2: θ̂ frozen at the end "
-        "of experiment 1 (`theta1..4_start`, or `bank_theta_start_1..20` for the bank; identification "
-        "off), NRMSE per voltage over each 4 s segment without its first "
+        "of experiment 1 (`theta1..4_start`, `bank_theta_start_1..20` for the bank, "
+        "`bw_theta_start_1..23` with every `bw_rho_m` = the reported ρ for the Bouc-Wen bank; "
+        "identification off), NRMSE per voltage over each 4 s segment without its first "
         f"{mr.run.EXP2_SETTLE:g} s; broadband: see below. Communication step {step:g} s. `core` = the "
-        "same run through the Rust reference CLI (`mrdamper simulate --identifier paper|bank`).", "",
+        "same run through the Rust reference CLI (`mrdamper simulate --identifier paper|bank|bw`).", "",
         "## Force NRMSE", "",
         "| preset | identifier | run | exp. 1 (6-36 s) | exp. 2 @ 0.75 V | exp. 2 @ 1.5 V | exp. 2 @ 2.25 V | broadband (5-20 s) |",
         "|---|---|---|---|---|---|---|---|",
@@ -263,9 +301,12 @@ def markdown(results: dict) -> str:
 
     lines += ["", "## What the identified models say about the damper", "",
               "Recovered from θ̂ at the end of experiment 1 (and, for comparison, at the end of the "
-              "broadband run): yield force F_y(v) and post-yield damping c(v), and for the bank the "
+              "broadband run): yield force F_y(v) and post-yield damping c(v), and for the banks the "
               "stiffness k and the force offset f0 (docs/model.md §7: F_y(v) = Σ_j (θ_zj + θ_zvj·v)/κ_j, "
-              "c(v) = θ_xd + θ_xdv·v − Σ_j (θ_azj + θ_azvj·v)/κ_j, k = θ_x, f0 = θ_1). For the paper's "
+              "c(v) = θ_xd + θ_xdv·v − Σ_j (θ_azj + θ_azvj·v)/κ_j, k = θ_x, f0 = θ_1; for the Bouc-Wen "
+              "bank, docs/model.md §8, of the reported model, its observers saturated (w_j → ±1) and "
+              "û = v: F_y(v) = Σ_j (θ_{j,1} + θ_{j,û}·v + θ_{j,û²}·v²), c(v) = θ_ẋ + θ_ẋû·v + θ_ẋû²·v², "
+              "k = θ_x, f0 = θ_1). For the paper's "
               "model, the steady-sliding limits of Eq. 6: F_y = θ̂1·v/κ(v), c = θ̂4 − (θ̂2 + θ̂3·v)/κ(v), "
               "κ(v) = max((θ̂2 + θ̂3·v)/σ̂1, κ_min), σ̂1 = max(θ̂4 − σ2, σ1_min) with σ2 = 2060 N·s/m, "
               "σ1_min = 100 N·s/m, κ_min = 4000 1/m (no stiffness or offset term). **plant** = the Spencer "
@@ -316,14 +357,39 @@ def markdown(results: dict) -> str:
             lines.append(f"| {i + 1} | {cell} | {unit} | " +
                          " | ".join(f"{per['bank']['exp1']['bank_theta'][i]:.6g}" for per in presets.values()) + " |")
 
+    if "bw" in idents:
+        rhos = ", ".join(f"{r:g}" for r in mr.BW_RHOS)
+        lines += ["", "## The Bouc-Wen bank at the end of experiment 1", "",
+                  f"The reported model and its ρ (the six models' ρ = {rhos} m/(N·s); the plant's "
+                  "1/c1(v) over 0-2.25 V in brackets), the share of the samples of 6-36 s on which each "
+                  "model was the reported one, and the reported model's θ̂ (physical units, FMU outputs "
+                  "`bw_theta_1..23`; freeze them with `bw_theta_start_1..23` and every `bw_rho_m` = ρ). "
+                  "Observer rates r = 2000, 5000, 10000, 20000, 50000, 100000 1/m, η̂ = 200 1/s, "
+                  "τ = 0.5 s.", "",
+                  "| preset | ρ at 36 s [m/(N·s)] | ρ at the end of the broadband run | samples per model (ρ ascending), 6-36 s |",
+                  "|---|---|---|---|"]
+        for p, per in presets.items():
+            e = per["bw"]["exp1"]
+            pp = mr.preset(p)
+            c1 = [pp["c1a"] + pp["c1b"] * v for v in (0.0, 2.25)]
+            share = " / ".join(f"{100 * x:.1f} %" for x in e["bw_selected_share"])
+            lines.append(f"| {p} | {e['bw_rho']:g} (plant {1 / c1[0]:.3g}-{1 / c1[1]:.3g}) | "
+                         f"{per['bw']['broadband']['bw_rho']:g} | {share} |")
+        lines += ["", "| i | term | unit | " + " | ".join(presets) + " |",
+                  "|---|---|---|" + "---|" * len(presets)]
+        for i, (term, unit) in enumerate(zip(BW_TERMS, BW_UNITS)):
+            lines.append(f"| {i + 1} | {term} | {unit} | " +
+                         " | ".join(f"{per['bw']['exp1']['bw_theta'][i]:.6g}" for per in presets.values()) + " |")
+
     lines += ["", "## The broadband scenario", "", BROADBAND_TEXT]
     figs = figure_names(list(presets), idents)
     lines += ["## Figures", "",
               "Per preset: Fig. 2 (`fig2_force`: exp. 1 per-cycle force envelope, per-cycle a-priori "
               "error, zooms), Fig. 3 (`fig3_theta`: the paper's θ̂; `fig3_bank_recovered`: the bank's "
-              "F_y, c, k, f0 over time), Figs. 4-6 (exp. 2 force over time, force-displacement and "
-              "force-velocity loops), each with both identifiers next to the plant; "
-              "`paper_recovered.png`: F_y(v) and c(v) of both against the plant; "
+              "F_y, c, k, f0 over time; `fig3_bw_recovered`: the Bouc-Wen bank's, and the ρ of its "
+              "reported model), Figs. 4-6 (exp. 2 force over time, force-displacement and "
+              "force-velocity loops), each with every identifier next to the plant; "
+              "`paper_recovered.png`: F_y(v) and c(v) of each against the plant; "
               "`paper_broadband.png`; `paper_overview.png` (the README's).", "",
               ", ".join(f"[{f}]({f})" for f in figs), ""]
     return "\n".join(lines)
@@ -341,7 +407,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out-dir", type=Path, default=ROOT / "docs", help="where figures and tables go (default docs/)")
     ap.add_argument("--presets", nargs="+", default=list(mr.PRESET_NAMES), choices=list(mr.PRESET_NAMES))
     ap.add_argument("--identifiers", nargs="+", default=list(mr.IDENTIFIER_NAMES), choices=list(mr.IDENTIFIER_NAMES),
-                    help="identifier models (default: paper bank)")
+                    help="identifier models (default: paper bank bw)")
     ap.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001 = Ts)")
     ap.add_argument("--cli", type=Path, default=None, help="reference CLI (default target/release/mrdamper if built)")
     ap.add_argument("--no-core", action="store_true", help="do not run the reference CLI")

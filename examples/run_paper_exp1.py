@@ -8,10 +8,12 @@ each preset and identifier model (FMU parameter identifier_model):
     (Eq. 17) and the force NRMSE over 6-36 s;
   bank (2, the observer bank of docs/model.md §7): the force NRMSE and what its 20 thetas say
     about the damper: yield force F_y and post-yield damping c at 0 / 1 / 2.25 V, stiffness k and
-    force offset f0, next to the plant's high-velocity sliding values.
+    force offset f0, next to the plant's high-velocity sliding values;
+  bw (3, the Bouc-Wen bank of docs/model.md §8): the same from the 23 thetas of its reported
+    model, and that model's rho (about 1/c1).
 
     python examples/run_paper_exp1.py [--fmu target/fmu/MRDamper.fmu] [--preset alvarez2002|spencer1997|all]
-                                      [--identifier paper|bank|all] [--csv OUT.csv]
+                                      [--identifier paper|bank|bw|all] [--csv OUT.csv]
 
 The master loop is the one every test and the reference CLI use: at each communication point t_i
 set the inputs, read the outputs, then fmi2DoStep(t_i, t_{i+1} - t_i). With the identifier's sample
@@ -39,7 +41,7 @@ try:
 except ModuleNotFoundError:  # not pip-installed: use it from the repository
     sys.path.insert(0, str(ROOT / "python"))
     from mrdamper_fmu.presets import PRESETS
-from mrdamper_fmu.run import bank_recovered, plant_sliding  # noqa: E402  (docs/model.md §7 formulas)
+from mrdamper_fmu.run import bank_recovered, bw_recovered, plant_sliding  # noqa: E402  (§7, §8 formulas)
 
 AMPLITUDE = 0.0115  # m (1.15 cm)
 OMEGA = 8.6 * math.pi  # rad/s
@@ -49,9 +51,10 @@ STEP = 0.001  # s, = the identifier's default sample period
 WINDOW = (6.0, 36.0)  # s, NRMSE window
 
 BANK_THETA = [f"bank_theta_{i}" for i in range(1, 21)]
+BW_THETA = [f"bw_theta_{i}" for i in range(1, 24)]
 OUTPUTS = ["F", "F_hat", "F_error", "theta1", "theta2", "theta3", "theta4", "sigma0", "sigma1", "a0", "a1",
-           *BANK_THETA]
-IDENTIFIERS = {"paper": 1, "bank": 2}  # FMU parameter identifier_model
+           *BANK_THETA, *BW_THETA, "bw_rho"]
+IDENTIFIERS = {"paper": 1, "bank": 2, "bw": 3}  # FMU parameter identifier_model
 VOLTAGES = (0.0, 1.0, 2.25)  # V, where the recovered quantities are reported
 
 
@@ -66,8 +69,8 @@ def exp1_inputs(t: float) -> tuple[float, float, float]:
 
 def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = None,
              identifier: str = "paper") -> dict:
-    """Runs experiment 1 through the FMU with the identifier model ``identifier`` ("paper" or
-    "bank"); returns the times, inputs, final theta (and bank_theta), NRMSE, ..."""
+    """Runs experiment 1 through the FMU with the identifier model ``identifier`` ("paper", "bank"
+    or "bw"); returns the times, inputs, final theta (and bank_theta, bw_theta), NRMSE, ..."""
     md = fmpy.read_model_description(fmu_path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipdir = fmpy.extract(fmu_path)
@@ -121,6 +124,7 @@ def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = 
             for t, u, r in zip(times, inputs, rows):
                 f.write(",".join(repr(v) for v in (t, *u, *r)) + "\n")
     bank_theta = [last[col[n]] for n in BANK_THETA]
+    bw_theta = [last[col[n]] for n in BW_THETA]
     return {
         "preset": preset,
         "identifier": identifier,
@@ -130,6 +134,9 @@ def run_exp1(fmu_path: str, preset: str = "alvarez2002", csv_path: str | None = 
         "recovered": {n: last[col[n]] for n in ("sigma0", "sigma1", "a0", "a1")},
         "bank_theta": bank_theta,
         "bank_recovered": {k: [float(x) for x in v] for k, v in bank_recovered(bank_theta, list(VOLTAGES)).items()},
+        "bw_theta": bw_theta,
+        "bw_rho": last[col["bw_rho"]],
+        "bw_recovered": {k: [float(x) for x in v] for k, v in bw_recovered(bw_theta, list(VOLTAGES)).items()},
         "nrmse": math.sqrt(sum_err / sum_tgt),
     }
 
@@ -149,10 +156,16 @@ def print_result(r: dict) -> None:
             f"a0 = {rec['a0']:.6e} V/N, a1 = {rec['a1']:.6e} 1/V"
         )
     else:
-        b = r["bank_recovered"]
+        bw = r["identifier"] == "bw"
+        b = r["bw_recovered" if bw else "bank_recovered"]
         p = plant_sliding(r["preset"], list(VOLTAGES))
         volts = " / ".join(f"{v:g}" for v in VOLTAGES)
-        print("  identifier bank (observer bank, docs/model.md §7; plant = its high-velocity sliding values):")
+        if bw:
+            c1 = [PRESETS[r["preset"]]["c1a"] + PRESETS[r["preset"]]["c1b"] * v for v in (0.0, 2.25)]
+            print(f"  identifier bw (Bouc-Wen bank, docs/model.md §8; reported model rho = {r['bw_rho']:g} m/(N s), "
+                  f"plant 1/c1 = {1 / c1[0]:.3g}-{1 / c1[1]:.3g}):")
+        else:
+            print("  identifier bank (observer bank, docs/model.md §7; plant = its high-velocity sliding values):")
         print(f"    F_y = {_slash(b['yield_force'])} N at {volts} V (plant {_slash(p['yield_force'])})")
         print(f"    c   = {_slash(b['post_yield_damping'])} N s/m at {volts} V (plant {_slash(p['post_yield_damping'])})")
         print(f"    k   = {b['stiffness'][0]:.1f} N/m (plant r*k0 + k1 = {_slash(p['stiffness'])} at {volts} V), "
@@ -165,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fmu", default=str(DEFAULT_FMU), help="path of MRDamper.fmu (default: %(default)s)")
     parser.add_argument("--preset", default="all", choices=[*PRESETS, "all"], help="plant parameter set (default: all)")
     parser.add_argument("--identifier", default="all", choices=[*IDENTIFIERS, "all"],
-                        help="identifier model: paper, bank or all (default: all)")
+                        help="identifier model: paper, bank, bw or all (default: all)")
     parser.add_argument("--csv", help="write the run (time, inputs, outputs) to this CSV (one preset and identifier only)")
     args = parser.parse_args(argv)
     if not Path(args.fmu).is_file():

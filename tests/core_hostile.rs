@@ -86,7 +86,8 @@ fn assert_healthy(sim: &Simulation, what: &str) {
                 model.theta_scaled.iter().all(|v| v.is_finite()),
                 "{what}: bw model {m} θ̂"
             );
-            let p = model.covariance;
+            let p = model.covariance.matrix();
+            assert!(model.covariance.is_consistent(), "{what}: bw P, padding");
             assert!(p.iter().all(|v| v.is_finite()), "{what}: bw P not finite");
             assert_eq!(p, p.transpose(), "{what}: bw P not symmetric");
             // positive semi-definite to rounding: after a sample with û ≈ 25 V (the tail of a

@@ -39,8 +39,9 @@ from fmpy.fmi2 import (
 
 ROOT = Path(__file__).resolve().parent.parent
 
-INPUTS = ("x", "xdot", "v", "F_measured")
-OUTPUTS = (
+INPUTS = ("x", "xdot", "v", "F_measured", "F_desired")
+# The outputs of identifier models 1 and 2 (and the plant), in the CLI's column order.
+OUTPUTS_12 = (
     "F",
     "F_hat",
     "F_error",
@@ -65,8 +66,15 @@ OUTPUTS = (
     "dF_hat_dv",
 )
 THETA = ("theta1", "theta2", "theta3", "theta4")
+# The Bouc-Wen bank (identifier_model = 3) and the general inverse (docs/model.md §8), in the CLI's
+# column order; bw_selected is the one Integer output.
+BW_THETA = tuple(f"bw_theta_{i}" for i in range(1, 24))
+BW_OUTPUTS = (*BW_THETA, "bw_rho", "bw_selected", "u_hat", "d2F_hat_dv2", "v_inverse")
+INTEGER_OUTPUTS = ("bw_selected",)
+# Every Real output (read with one fmi2GetReal per row): what ``Damper.outputs`` returns.
+OUTPUTS = OUTPUTS_12 + tuple(n for n in BW_OUTPUTS if n not in INTEGER_OUTPUTS)
 # The CLI's output header (src/io.rs output_header): time, the inputs, the outputs.
-CLI_HEADER = ("time",) + INPUTS + OUTPUTS
+CLI_HEADER = ("time",) + INPUTS + OUTPUTS_12 + BW_OUTPUTS
 
 # Plant parameter sets of docs/model.md §1, by interface name (SI units).
 # The plant presets: the one Python copy lives in the helpers package (python/), which
@@ -80,7 +88,11 @@ except ModuleNotFoundError:  # the package not pip-installed: use it from the re
     from mrdamper_fmu.presets import PRESETS
 
 __all__ = [
+    "BW_OUTPUTS",
+    "BW_THETA",
     "CLI_HEADER",
+    "INTEGER_OUTPUTS",
+    "OUTPUTS_12",
     "Damper",
     "FMICallException",
     "INPUTS",
@@ -123,12 +135,21 @@ class Table:
 
 
 def read_csv(path: Path | str) -> Table:
-    """Reads a CSV of numbers; Python's float() gives the exact doubles of shortest round-trip text."""
+    """Reads a CSV of numbers; numpy's C parser (np.loadtxt), like Python's float(), gives the
+    exact doubles of shortest round-trip text (checked bit for bit; it is ~2× faster on the
+    CLI's 80-column CSVs). Anything it refuses is read cell by cell with float()."""
     with open(path, newline="") as f:
         reader = csv.reader(f)
         header = [h.strip() for h in next(reader)]
-        rows = [[float(cell) for cell in row] for row in reader if row]
-    return Table(header, np.array(rows, dtype=np.float64).reshape(-1, len(header)), Path(path))
+        body = [line for line in f if line.strip()]
+    try:
+        data = np.loadtxt(body, delimiter=",", dtype=np.float64, ndmin=2) if body else np.empty((0, len(header)))
+        if data.shape != (len(body), len(header)):
+            raise ValueError("ragged rows")
+    except ValueError:
+        rows = [[float(cell) for cell in row] for row in csv.reader(body) if row]
+        data = np.array(rows, dtype=np.float64).reshape(-1, len(header))
+    return Table(header, data, Path(path))
 
 
 def write_csv(path: Path | str, header: Sequence[str], columns: Sequence[Iterable[float]]) -> Path:
@@ -313,7 +334,7 @@ class Damper:
         raise TypeError(f"{name}: unsupported type {var.type}")
 
     def set_inputs(self, values: Sequence[float]):
-        """Sets the first len(values) inputs of INPUTS (x, xdot, v[, F_measured])."""
+        """Sets the first len(values) inputs of INPUTS (x, xdot, v[, F_measured[, F_desired]])."""
         n = len(values)
         for k in range(n):
             self._in_val[k] = values[k]
@@ -328,6 +349,11 @@ class Damper:
     def outputs(self) -> list[float]:
         self.fmu.fmi2GetReal(self.c, self._out_vr, len(OUTPUTS), self._out_val)
         return self._out_val[:]
+
+    def integer_outputs(self) -> list[int]:
+        """INTEGER_OUTPUTS (bw_selected), one fmi2GetInteger."""
+        vr = [self.vr(n) for n in INTEGER_OUTPUTS]
+        return list(self.fmu.getInteger(vr))
 
     def do_step(self, t: float, h: float):
         self.fmu.fmi2DoStep(self.c, t, h, fmi2True)
@@ -353,21 +379,34 @@ class Damper:
         last: int | None = None,
         hooks: dict[int, Callable[["Damper"], None]] | None = None,
         derivatives: Sequence[Sequence[float]] | None = None,
+        integers: bool = False,
     ) -> np.ndarray:
         """Rows first..last (inclusive) of the row convention, continuing from the current state.
 
         The instance must stand at times[first]. Row i: set inputs[i], read the outputs; then, if
         i < last: run hooks[i] (if any), set derivatives[i] (if given), step to times[i+1]. It
         ends at times[last] with inputs[last] set and not stepped, so run(first=last) continues.
+        Columns: OUTPUTS (Real); with ``integers`` also INTEGER_OUTPUTS (bw_selected, as floats)
+        after them, read with fmi2GetInteger in the same row.
         """
         if last is None:
             last = len(times) - 1
-        rows = np.empty((last - first + 1, len(OUTPUTS)))
+        m = len(OUTPUTS)
+        rows = np.empty((last - first + 1, m + (len(INTEGER_OUTPUTS) if integers else 0)))
         hooks = hooks or {}
         set_inputs, outputs, do_step = self.set_inputs, self.outputs, self.do_step
+        if integers:
+            ivr = (fmi2ValueReference * len(INTEGER_OUTPUTS))(*[self.vr(n) for n in INTEGER_OUTPUTS])
+            ival = (fmi2Integer * len(INTEGER_OUTPUTS))()
+            get_int, ni = self.fmu.fmi2GetInteger, len(INTEGER_OUTPUTS)
         for i in range(first, last + 1):
             set_inputs(inputs[i])
-            rows[i - first] = outputs()
+            if integers:
+                rows[i - first, :m] = outputs()
+                get_int(self.c, ivr, ni, ival)
+                rows[i - first, m:] = ival[:]
+            else:
+                rows[i - first] = outputs()
             if i < last:
                 hook = hooks.get(i)
                 if hook is not None:

@@ -18,7 +18,7 @@ try:
 except ModuleNotFoundError:  # not pip-installed: use the package from the repository
     sys.path.insert(0, str(ROOT / "python"))
     import mrdamper_fmu as mr
-from mrdamper_fmu.fmu import INPUTS, OUTPUTS, DamperFMU, FMIError
+from mrdamper_fmu.fmu import BW_REAL_OUTPUTS, INPUTS, OUTPUTS, DamperFMU, FMIError
 
 H = 2.5e-4
 N = 600  # steps: 0.15 s, a few reversals of the motion and voltage changes
@@ -40,7 +40,7 @@ def _slow_run(fmu_path, im: int) -> np.ndarray:
     """The reference: every call through fmpy's FMU2Slave wrappers (fmpy checks the status)."""
     d = DamperFMU(fmu_path, {**SV, "identifier_model": im}, inputs0=(0.0, 0.0, 0.0, 0.0), log_stream=io.StringIO())
     f = d._fmu
-    vr_in = [d.value_reference(n) for n in INPUTS]
+    vr_in = [d.value_reference(n) for n in INPUTS[:4]]
     vr_out = [d.value_reference(n) for n in OUTPUTS]
     vr_f = [d.value_reference("F")]
     rows = np.zeros((N + 1, len(OUTPUTS) + 2))
@@ -59,7 +59,7 @@ def _slow_run(fmu_path, im: int) -> np.ndarray:
     return rows
 
 
-@pytest.mark.parametrize("im", [1, 2])
+@pytest.mark.parametrize("im", [1, 2, 3])
 def test_bound_calls_equal_fmpys_wrappers(fmu_path, im):
     """setter/getter/row_writer and do_step give, bit for bit, what fmpy's wrappers give."""
     ref = _slow_run(fmu_path, im)
@@ -139,6 +139,58 @@ def test_getter_setter_forms(fmu_path):
             w(-1)
 
 
+def test_bouc_wen_outputs_and_f_desired(fmu_path):
+    """The Bouc-Wen bank's outputs through the direct calls (docs/model.md §8): set_inputs with
+    F_desired (with or without F_measured) sets exactly what fmpy's setReal sets, integer /
+    integer_getter read bw_selected as fmpy's getInteger does, and row_writer(rows, names) reads
+    any Real outputs (here OUTPUTS + BW_REAL_OUTPUTS) as fmpy's getReal does."""
+    names = OUTPUTS + BW_REAL_OUTPUTS
+    sv = {**SV, "identifier_model": 3}
+    d = DamperFMU(fmu_path, sv, inputs0=(0.0, 0.0, 0.0, 0.0, 0.0), log_stream=io.StringIO())
+    ref = DamperFMU(fmu_path, sv, inputs0=(0.0, 0.0, 0.0, 0.0, 0.0), log_stream=io.StringIO())
+    f = ref._fmu
+    vr = [ref.value_reference(n) for n in names]
+    vr_in = [ref.value_reference(n) for n in INPUTS]
+    vr_sel = [ref.value_reference("bw_selected")]
+    rows, rows_ref = np.zeros((N + 1, len(names))), np.zeros((N + 1, len(names)))
+    write, sel = d.row_writer(rows, names), d.integer_getter("bw_selected")
+    selected = []
+    try:
+        for k in range(N + 1):
+            x, xd, v, fm = _inputs(k)
+            fd = 300.0 * math.sin(0.05 * k)
+            if k % 2:
+                d.set_inputs(x, xd, v, fm, fd)
+            else:
+                d.set_inputs(x, xd, v, fm)
+                d.set_inputs(x, xd, v, None, fd)  # F_desired without F_measured
+            f.setReal(vr_in, [x, xd, v, fm, fd])
+            write(k)
+            rows_ref[k] = f.getReal(vr)
+            selected.append(sel())
+            assert selected[-1] == d.integer("bw_selected") == f.getInteger(vr_sel)[0]
+            assert d.output("F_desired") == fd
+            if k < N:
+                d.do_step(H, k * H)
+                f.doStep(k * H, H)
+        with pytest.raises(TypeError, match="not an Integer"):
+            d.integer("F")
+        with pytest.raises(TypeError, match="not an Integer"):
+            d.integer_getter("bw_rho")
+        with pytest.raises(KeyError):
+            d.integer_getter("nope")
+        with pytest.raises(TypeError, match="bw_selected is a Integer variable"):
+            d.row_writer(np.zeros((1, 1)), ["bw_selected"])
+    finally:
+        d.close()
+        ref.close()
+    assert rows.tobytes() == rows_ref.tobytes()
+    assert selected[0] == 1 and set(selected) <= set(range(1, 7))
+    assert np.any(rows[:, names.index("bw_theta_23")] != 0.0)
+    with pytest.raises(FMIError, match="closed"):
+        sel()
+
+
 def test_refused_calls_raise_with_the_fmus_message(fmu_path):
     """The FMU's own refusals, through each direct call: FMIError worded as fmpy's exception, with
     the message the FMU logged; the instance stays usable after a rejected call."""
@@ -173,7 +225,8 @@ def test_every_status_but_ok_and_warning_raises(fmu_path, status):
 
     d = _open(fmu_path)
     try:
-        real = {k: getattr(d, k) for k in ("_raw_set_real", "_raw_get_real", "_raw_do_step", "_raw_set_der")}
+        real = {k: getattr(d, k) for k in ("_raw_set_real", "_raw_get_real", "_raw_do_step", "_raw_set_der",
+                                           "_raw_get_integer")}
         rows = np.zeros((2, len(OUTPUTS)))
         for code, raises in ((0, False), (1, False), (status, True)):
             for k in real:
@@ -188,6 +241,9 @@ def test_every_status_but_ok_and_warning_raises(fmu_path, status):
                 "getter": d.getter("F"),
                 "setter": lambda: d.setter("v")(1.0),
                 "row_writer": lambda: d.row_writer(rows)(1),
+                "integer": lambda: d.integer("bw_selected"),
+                "integer_getter": d.integer_getter("bw_selected"),
+                "set_inputs F_desired": lambda: d.set_inputs(0.0, 0.0, 0.0, None, 1.0),
             }
             for name, call in calls.items():
                 if raises:

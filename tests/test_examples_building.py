@@ -122,7 +122,8 @@ def test_damper_load_parameter_equals_a_recreated_pattern(quake):
 def _reference_run(quake, fmu_path, controller, duration, tared=True, fmu_start_values=None):
     """run_building's coupling spelled out with DamperFMU's plain methods, as it was written before
     the bound fast path: at every point all inputs set twice, F read three times, the damper's load
-    pattern re-created every step."""
+    pattern re-created every step (and for a controller that reads v_inverse, a third time before
+    the controller, with this point's F_measured)."""
     frame = b.ShearFrame()
     nsteps = int(round(duration / DT))
     osf = b.OpenSeesFrame(frame, quake, DT)
@@ -143,6 +144,8 @@ def _reference_run(quake, fmu_path, controller, duration, tared=True, fmu_start_
             v_prev = out["volts"][-1] if k > 0 else 0.0
             d.set_inputs(u[0], v[0], v_prev)
             f_meas = d.output("F") - f_rest
+            if tared and getattr(controller, "needs_F_measured", False):
+                d.set_inputs(u[0], v[0], v_prev, f_meas)
             volts = controller(k, k * DT, u, v, d, f_now) if k % 4 == 0 else v_prev
             d.set_inputs(u[0], v[0], volts, f_meas if tared else None)
             d.outputs_into(rows[k])
@@ -164,7 +167,8 @@ def _reference_run(quake, fmu_path, controller, duration, tared=True, fmu_start_
     return res
 
 
-@pytest.mark.parametrize("case", ["passive-on", "semi-active", "semi-active-bank", "clipped-optimal", "untared"])
+@pytest.mark.parametrize("case", ["passive-on", "semi-active", "semi-active-bank", "semi-active-bw", "clipped-optimal",
+                                  "untared"])
 def test_coupled_run_equals_the_plain_sequence_of_calls(quake, fmu_path, case):
     """run_building (bound setters/getters, each input sent once, the load through a parameter) gives
     bit for bit the numbers of the plain sequence of calls it replaces (``_reference_run``)."""
@@ -179,6 +183,8 @@ def test_coupled_run_equals_the_plain_sequence_of_calls(quake, fmu_path, case):
     assert np.max(np.abs(r["F"])) > 50.0
     for key, ours in (("u", r["u"]), ("v", r["v"]), ("a", r["a_rel"]), ("volts", r["volts"]),
                       ("F_applied", r["F_applied"]), ("f_desired", r["f_desired"]), ("model_used", r["model_used"])):
+        if key == "model_used" and case in b.V_INVERSE_CASES:
+            continue  # derived after the run from the map's coefficients (test_semi_active_bw_...)
         assert ours.dtype == ref[key].dtype and ours.tobytes() == ref[key].tobytes(), key
     for j, name in enumerate(mr.OUTPUTS):
         col = r[name if name != "u" else "u_filter"]
@@ -334,6 +340,187 @@ def test_warm_start_starts_from_the_identified_theta(fmu_path, quake, im):
     assert np.mean(r["model_used"][r["control_instant"]]) > 0.95
 
 
+@pytest.fixture(scope="module")
+def bw_run(quake, fmu_path):
+    """semi-active-bw (the Bouc-Wen bank, v from the FMU's v_inverse), as examples/building.py runs it."""
+    frame = b.ShearFrame()
+    return b.run_building(quake, dt=DT, duration=DURATION, fmu=fmu_path, progress=False, frame=frame,
+                          **b.case_kwargs("semi-active-bw", frame))
+
+
+class _SpyDamper:
+    """Records what a controller asks of the FMU; v_inverse returns ``value``."""
+
+    def __init__(self, value):
+        self.value, self.calls, self.sent = value, [], []
+
+    def setter(self, *names):
+        self.calls.append(("setter", names))
+        return lambda *x: self.sent.append((names, x))
+
+    def getter(self, *names):
+        self.calls.append(("getter", names))
+        return lambda: self.value
+
+    def __getattr__(self, name):  # any other access (output, outputs, set_inputs, …) is a failure
+        raise AssertionError(f"the controller used DamperFMU.{name}")
+
+
+def test_semi_active_bw_controller_only_writes_F_desired_and_reads_v_inverse():
+    """VInverseController: f_d = −G·[u; u̇] into F_desired, then v_inverse returned as it is (no
+    clipping, no inverse, no fallback of its own: even a value outside [0, v_max] passes through)."""
+    frame = b.ShearFrame()
+    kw = b.case_kwargs("semi-active-bw", frame)
+    c = kw["controller"]
+    assert type(c) is b.VInverseController and c.needs_F_measured
+    assert kw["fmu_start_values"] == {"identifier_model": 3, "v_max": b.V_MAX}
+    assert np.array_equal(c.gain, b.lqr_gain(frame, **b.LQR["semi-active-bank"]))  # the bank case's weights
+    u, v = np.array([1e-3, 2e-3, 3e-3]), np.array([0.01, -0.02, 0.03])
+    for value in (1.234, 7.5, -0.5):
+        d = _SpyDamper(value)
+        assert c(0, 0.0, u, v, d, 123.0) == value
+        assert d.calls == [("setter", ("F_desired",)), ("getter", ("v_inverse",))]
+        fd = -float(c.gain @ np.concatenate([u, v]))
+        assert d.sent == [(("F_desired",), (fd,))] and c.f_d == fd
+    d = _SpyDamper(0.5)
+    c(4, 1e-3, u, v, d, 0.0)
+    c(8, 2e-3, u, v, d, 0.0)
+    assert d.calls.count(("getter", ("v_inverse",))) == 1  # bound once per FMU instance
+    assert b.case_kwargs("semi-active-bw", frame, 2.0)["fmu_start_values"]["v_max"] == 2.0
+
+
+def test_semi_active_bw_voltage_is_v_inverse(bw_run):
+    """In the coupled run the v set at each control instant is the FMU's v_inverse of that point
+    (read after x, xdot, F_measured and F_desired were set), held in between; and v_inverse is the
+    argmin over [0, v_max] of |F̂_ss(v) − f_d| of docs/model.md §8 (an independent reference of it,
+    ``steady_map_inverse``, with the fallback on this point's F_measured)."""
+    r = bw_run
+    assert r["identifier_model"] == 3 and r["start_values"]["identifier_source"] == 2
+    ci = r["control_instant"]
+    k = np.nonzero(ci)[0]
+    assert r["volts"][k].tobytes() == r["v_inverse"][k].tobytes()
+    held = np.nonzero(~ci)[0]
+    np.testing.assert_array_equal(r["volts"][held], r["volts"][held - 1])
+    assert np.all((r["volts"] >= 0.0) & (r["volts"] <= b.V_MAX))
+    fd = r["f_desired"][k]
+    assert np.all(np.isfinite(fd)) and np.max(np.abs(fd)) > 100.0
+    ref = [b.steady_map_inverse(*a, v_max=b.V_MAX) for a in zip(fd, r["F_hat_v0"][k], r["dF_hat_dv"][k],
+                                                                 r["d2F_hat_dv2"][k], r["F"][k])]
+    np.testing.assert_allclose(r["v_inverse"][k], ref, rtol=0, atol=1e-9)
+    used = r["model_used"][k]
+    assert used.dtype == bool and np.mean(used) > 0.95 and not used[0]  # θ̂ = 0 at the start: the fallback
+    assert np.all(np.isin(r["volts"][k][~used], (0.0, b.V_MAX)))
+    inside = np.mean((r["volts"][k] > 0) & (r["volts"][k] < b.V_MAX))
+    assert inside > 0.2  # not only bang-bang: the map's roots and vertices
+    assert np.any(r["d2F_hat_dv2"][k] != 0.0)
+
+
+def test_semi_active_bw_identity_and_identifier(bw_run, fmu_path):
+    """The sample at each control instant predicts F̂_ss(û) (docs/interface.md's identity); the
+    identifier never sees F_desired: the damper alone on the run's x, xdot, v (identify_damper, no
+    F_desired) gives the run's F_hat, F_error and θ̂ bit for bit; the selected model's ρ, the
+    recovered quantities and the NRMSE bound (BW_NRMSE_TARGET over the run; far below the bank's)."""
+    r = bw_run
+    k = np.nonzero(r["control_instant"])[0]
+    k = k[k + 1 < len(r["time"])]
+    pred = r["F_hat_v0"][k] + r["dF_hat_dv"][k] * r["u_hat"][k] + 0.5 * r["d2F_hat_dv2"][k] * r["u_hat"][k] ** 2
+    assert np.max(np.abs(pred)) > 100.0
+    np.testing.assert_allclose(r["F_hat"][k + 1], pred, rtol=0, atol=1e-9 * np.max(np.abs(pred)))
+    alone = b.identify_damper(r["x"], r["xdot"], r["volts"], dt=DT, fmu=fmu_path,
+                              fmu_start_values={"identifier_model": 3, "v_max": b.V_MAX})
+    for name in ("F", "F_hat", "F_error", "u_hat", "bw_rho", *b.BW_THETA):
+        assert alone[name].tobytes() == r[name].tobytes(), name
+    # the selected model: its ρ is one of the bank's, and bw_selected at the end is its index
+    assert set(np.unique(r["bw_selected"][1:])) <= set(range(1, 7)) and r["bw_selected"][-1] == r["bw_selected_final"]
+    assert r["bw_rho"][-1] == b.BW_RHO[r["bw_selected_final"] - 1]
+    # yield_force, post_yield_damping (§8, at the latest sample's û) and the bw_recovered of θ̂
+    idx = np.arange(len(r["time"]))
+    last = np.where(idx % 4 == 0, idx - 4, 4 * (idx // 4))
+    ok = last >= 0
+    s = b.identified_sliding(r, r["u_hat"][np.maximum(last, 0)])
+    for key in ("yield_force", "post_yield_damping"):
+        np.testing.assert_allclose(s[key][ok], r[key][ok], rtol=1e-12, atol=1e-9 * np.max(np.abs(r[key])), err_msg=key)
+    np.testing.assert_array_equal(s["stiffness"], r["stiffness_hat"])
+    np.testing.assert_array_equal(s["force_offset"], r["force_offset"])
+    spec = importlib.util.spec_from_file_location("building_example_t", ROOT / "examples" / "building.py")
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    assert b.identifier_nrmse(r) <= ex.BW_NRMSE_TARGET
+
+
+def test_semi_active_bw_is_finite_and_identifies_better(bw_run, inverse_runs):
+    r, bank = bw_run, inverse_runs[2]
+    for key in ("u", "v", "a_abs", "F", "F_hat", "F_error", "volts", "f_desired", "v_inverse", "u_hat", "d2F_hat_dv2",
+                *b.BW_THETA):
+        assert np.all(np.isfinite(r[key])), key
+    assert b.identifier_nrmse(r) < 0.5 * b.identifier_nrmse(bank)
+    t = b.tracking_error(r)
+    assert 0.0 < t["rms_F_minus_F_desired_N"] < t["rms_F_desired_N"]
+
+
+def test_semi_active_bw_equals_an_independent_bank_in_the_controller(bw_run, quake, fmu_path):
+    """docs/model.md §8's closed loop as it describes its measurement: an independent implementation of
+    the Bouc-Wen bank (tests/bw_reference.py, written from the specification) stepped inside the
+    controller, its own static inverse choosing v, with the load cell's F_measured of the point;
+    the FMU (identifier_model = 3 as well) only runs the plant. The run is semi-active-bw's: the same
+    voltages, and the reference's a-priori predictions are the FMU's F_hat, to rounding."""
+    import bw_reference
+
+    frame = b.ShearFrame()
+    gain = b.case_kwargs("semi-active-bw", frame)["controller"].gain
+
+    class InController:
+        needs_F_measured = True
+        used_model = True
+
+        def __init__(self):
+            self.bank, self.f_d, self.f_hat = bw_reference.BwBank(), float("nan"), []
+
+        def __call__(self, k, t, u, v, damper, f_now):
+            self.f_d = -float(gain @ np.concatenate([u, v]))
+            f_meas = damper.output("F_measured")  # the load cell of this point, set before the call
+            *_, volts = self.bank.inverse(u[0], v[0], self.f_d, f_meas, b.V_MAX)
+            self.f_hat.append(self.bank.sample(u[0], v[0], volts, f_meas).f_hat)
+            return volts
+
+    c = InController()
+    r = b.run_building(quake, dt=DT, duration=DURATION, fmu=fmu_path, progress=False, frame=frame, controller=c,
+                       fmu_start_values={"identifier_model": 3})
+    ci = np.nonzero(r["control_instant"])[0]
+    np.testing.assert_allclose(r["volts"][ci], bw_run["volts"][ci], rtol=0, atol=1e-7)
+    k = ci[ci + 1 < len(r["time"])]
+    np.testing.assert_allclose(np.array(c.f_hat)[:len(k)], bw_run["F_hat"][k + 1], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(r["F"], bw_run["F"], rtol=0, atol=1e-6)
+
+
+def test_bw_warm_start_values(bw_run, quake, fmu_path):
+    sv = b.warm_start_values(bw_run)
+    assert sorted(sv) == sorted([*b.BW_THETA_START, "identifier_model"]) and sv["identifier_model"] == 3
+    assert [sv[n] for n in b.BW_THETA_START] == [float(bw_run[n][-1]) for n in b.BW_THETA]
+    frame = b.ShearFrame()
+    r = b.run_building(quake, dt=DT, duration=0.1, fmu=fmu_path, progress=False, frame=frame,
+                       **b.case_kwargs("semi-active-bw", frame, fmu_start_values=sv))
+    np.testing.assert_allclose([r[n][0] for n in b.BW_THETA], [sv[n] for n in b.BW_THETA_START], rtol=1e-12)
+    assert np.mean(r["model_used"][r["control_instant"]]) > 0.95  # a warm start has a map at once
+
+
+def test_steady_map_inverse_reference():
+    smi = b.steady_map_inverse
+    assert smi(300.0, 0.0, 200.0, 0.0, 0.0) == pytest.approx(1.5)  # affine: the quotient
+    assert smi(1000.0, 0.0, 200.0, 0.0, 0.0) == b.V_MAX and smi(-10.0, 0.0, 200.0, 0.0, 0.0) == 0.0
+    # F̂_ss(v) = 100 + 200·v − 100·v²: vertex at 1 V (200 N); f_d = 175 N is reached at 0.5 and 1.5 V
+    assert smi(175.0, 100.0, 200.0, -200.0, 0.0) == pytest.approx(0.5)
+    assert smi(250.0, 100.0, 200.0, -200.0, 0.0) == pytest.approx(1.0)  # above the vertex: the vertex
+    assert smi(50.0, 100.0, 200.0, -200.0, 0.0) == pytest.approx(1 + math.sqrt(1.5))  # the root in range
+    assert smi(40.0, 100.0, 200.0, -200.0, 0.0) == b.V_MAX  # not reached: the nearer end
+    # no sensitivity: Dyke's rule on the fitted force
+    assert smi(500.0, 20.0, 0.0, 0.0, 100.0) == b.V_MAX and smi(50.0, 20.0, 0.0, 0.0, 100.0) == 0.0
+    assert smi(-500.0, 20.0, 0.0, 0.0, 100.0) == 0.0 and smi(-500.0, 20.0, 0.0, 0.0, -100.0) == b.V_MAX
+    assert b.map_has_sensitivity(100.0, 0.0, 1.0, 0.0) and not b.map_has_sensitivity(100.0, 0.0, 1e-5, 0.0)
+    # the range counts the vertex: a map that returns to its start value at v_max still moves
+    assert b.steady_map_range(0.0, 2.25, -2.0, 2.25) == pytest.approx(2.25 ** 2 / 4)
+
+
 def test_inverse_voltage_guard_and_sign():
     iv = b.inverse_voltage
     assert iv(100.0, 20.0, 40.0) == pytest.approx(2.0)
@@ -356,6 +543,7 @@ def test_damper_reduces_first_story_drift(building_run):
     assert p["passive-on"]["mean_voltage"] == pytest.approx(b.V_MAX)
     assert 0.0 < p["semi-active"]["mean_voltage"] < b.V_MAX
     assert d1["semi-active-bank"] < d1["passive-off"]
+    assert d1["semi-active-bw"] < d1["passive-off"]
     for case in p:
         assert all(np.isfinite(p[case]["displacement"] + p[case]["drift"] + p[case]["acceleration"]))
 
@@ -396,6 +584,45 @@ def test_report_has_both_semi_active_cases(building_run):
     for case in ("semi-active", "semi-active-bank"):
         assert 0.0 < p[case]["identifier_nrmse_after_1s"] < 1.0
     assert req["bank_nrmse"]["after_1s"] == p["semi-active-bank"]["identifier_nrmse_after_1s"]
+
+
+def test_report_has_semi_active_bw(building_run):
+    """semi-active-bw in the report: its row in the identifier table (Bouc-Wen bank, NRMSE, RMS(F − f_d)),
+    its targets measured from the cases, and the robustness table (every run finite; the rows of
+    El Centro itself are the cases')."""
+    _, out, res = building_run
+    p = res["cases"]
+    q = p["semi-active-bw"]
+    assert q["identifier_model"] == 3 and 0.0 < q["identifier_nrmse"] < 0.5 * p["semi-active-bank"]["identifier_nrmse"]
+    assert 0.0 < q["rms_F_minus_F_desired_N"] < q["rms_F_desired_N"] and q["model_used_fraction"] > 0.95
+    assert len(q["bw_theta_final"]) == 23 and 1 <= q["bw_selected_final"] <= 6
+    assert sum(q["bw_selected_fraction"]) == pytest.approx(1.0, abs=1e-5)
+    assert res["lqr"]["semi-active-bw"] == res["lqr"]["semi-active-bank"]
+    md = (out / "building.md").read_text()
+    row = next(line for line in md.splitlines() if line.startswith("| semi-active-bw | Bouc-Wen bank"))
+    assert f"{100 * q['identifier_nrmse']:.1f} %" in row and f"{q['rms_F_minus_F_desired_N']:.1f}" in row
+    req = res["bw_requirements"]
+    assert req["bw_nrmse"]["value"] == q["identifier_nrmse"]
+    assert req["bw_nrmse"]["met"] == (q["identifier_nrmse"] <= 0.10)
+    bank = p["semi-active-bank"]
+    rel = req["bw_peaks_vs_bank"]["relative_change"]
+    assert len(rel) == 10 and rel["acceleration[1]"] == pytest.approx(q["acceleration"][0] / bank["acceleration"][0] - 1,
+                                                                     rel=1e-4)
+    assert req["bw_peaks_vs_bank"]["met"] == all(r <= 0.03 for r in rel.values())
+    rows = res["robustness"]["rows"]
+    assert [(r["variant"], r["case"]) for r in rows] == [
+        (v, c) for v in ("El Centro (the cases above)", "El Centro ×0.5", "El Centro ×2", "Loma Prieta")
+        for c in ("semi-active-bank", "semi-active-bw")]
+    for r in rows:
+        assert r["finite"] and 0.0 < r["identifier_nrmse"] < 1.0
+        if r["reference"]:
+            assert r["identifier_nrmse"] == p[r["case"]]["identifier_nrmse"]
+    pga = {r["variant"]: r["pga_g"] for r in rows}
+    assert pga["El Centro ×2"] == pytest.approx(4 * pga["El Centro ×0.5"], rel=1e-4)
+    assert pga["Loma Prieta"] == pytest.approx(pga["El Centro (the cases above)"], rel=1e-4)
+    assert req["bw_robustness"]["met"] == all(r["identifier_nrmse"] <= 0.15 for r in rows
+                                              if r["case"] == "semi-active-bw" and not r["reference"])
+    assert "semi-active-bw's targets" in md and "| Loma Prieta | semi-active-bw |" in md
 
 
 def test_warm_start_study(building_run):
@@ -465,7 +692,7 @@ def test_outputs_are_byte_stable(building_run, fmu_path, tmp_path):
     spec.loader.exec_module(mod)
     again = tmp_path / "again"
     mod.main(["--fmu", str(fmu_path), "--duration", str(DURATION), "--out-dir", str(again), "--quiet",
-              "--no-checks", "--no-scan"])
+              "--no-checks", "--no-scan", "--no-robustness"])
     first = json.loads((out / "building.json").read_text())
     second = json.loads((again / "building.json").read_text())
     assert second["cases"] == first["cases"]
@@ -496,3 +723,7 @@ def test_committed_building_results_are_a_full_run():
     assert all(v["passed"] for v in res["checks"].values())
     p = res["cases"]
     assert p["passive-on"]["drift"][0] < p["uncontrolled"]["drift"][0]
+    # semi-active-bw over the whole record: the NRMSE target, and every robustness run finite
+    assert p["semi-active-bw"]["identifier_nrmse"] <= 0.10 and res["bw_requirements"]["bw_nrmse"]["met"]
+    assert all(r["finite"] for r in res["robustness"]["rows"])
+    assert all(r["duration_s"] > 7.9 for r in res["robustness"]["rows"])  # whole records

@@ -1,9 +1,10 @@
 """examples/paper.py and examples/run_paper_exp1.py: the paper's experiments and the broadband
-scenario through the packaged FMU, both presets and both identifier models (the paper's LuGre
-identifier and the observer bank of docs/model.md §7). Their NRMSE and θ̂ must equal the Rust core's (the
-CLI's) for the same runs, the bank's numbers must be those docs/model.md §7 quotes for an independent
-implementation, what it recovers must be the plant's sliding values, the figures must be written
-and the generated files must be the same bytes run to run."""
+scenario through the packaged FMU, both presets and all three identifier models (the paper's LuGre
+identifier, the observer bank of docs/model.md §7 and the Bouc-Wen bank of docs/model.md §8). Their
+NRMSE and θ̂ must equal the Rust core's (the CLI's) for the same runs, the banks' numbers must be
+those docs/model.md §7 and §8 quote for independent implementations, what they recover must be the
+plant's sliding values, the figures must be written and the generated files must be the same bytes
+run to run."""
 
 from __future__ import annotations
 
@@ -27,8 +28,10 @@ except ModuleNotFoundError:
 
 VOLTS = ("0.75", "1.5", "2.25")
 RVOLTS = ("0", "1", "2.25")
-IDENTIFIERS = ("paper", "bank")
-PER_PRESET_FIGURES = ("fig2_force", "fig3_theta", "fig3_bank_recovered", "fig4_exp2_force",
+IDENTIFIERS = ("paper", "bank", "bw")
+THETA_KEY = {"paper": "theta", "bank": "bank_theta", "bw": "bw_theta"}
+THETA_LENGTH = {"paper": 4, "bank": 20, "bw": 23}
+PER_PRESET_FIGURES = ("fig2_force", "fig3_theta", "fig3_bank_recovered", "fig3_bw_recovered", "fig4_exp2_force",
                       "fig5_force_displacement", "fig6_force_velocity")
 COMMON_FIGURES = ("paper_recovered.png", "paper_broadband.png", "paper_overview.png")
 
@@ -77,8 +80,8 @@ def test_paper_nrmse_matches_core(paper_run, cli_path, preset, identifier):
     r = res["presets"][preset][identifier]
     core = r["core"]
     np.testing.assert_allclose(_nrmse_all(r), _nrmse_all(core), rtol=2e-7, atol=0)
-    key = "bank_theta" if identifier == "bank" else "theta"
-    assert len(r["exp1"][key]) == (20 if identifier == "bank" else 4)
+    key = THETA_KEY[identifier]
+    assert len(r["exp1"][key]) == THETA_LENGTH[identifier]
     np.testing.assert_allclose(r["exp1"][key], core["exp1"][key], rtol=2e-7,
                                atol=2e-7 * max(abs(x) for x in core["exp1"][key]))
     assert r["agreement"]["nrmse_abs"] <= 1e-9 and r["agreement"]["theta_rel"] <= 1e-9
@@ -89,9 +92,9 @@ def test_paper_nrmse_matches_core(paper_run, cli_path, preset, identifier):
         assert 100 * r["exp2"]["nrmse"][v] == pytest.approx(_percent_after(s2, f"force NRMSE at {v} V:"), abs=6e-4)
     s3 = _cli_summary(cli_path, "broadband", preset, identifier)
     assert 100 * r["broadband"]["nrmse"] == pytest.approx(_percent_after(s3, "force NRMSE over 5-20 s:"), abs=6e-4)
-    if identifier == "bank":
-        # The core's own recovered quantities (Rust, bank.rs) against the Python formulas applied to
-        # the FMU's final bank θ: "F_y = a / b / c N and c = d / e / f N s/m ..., k = g N/m, f0 = h N".
+    if identifier in ("bank", "bw"):
+        # The core's own recovered quantities (Rust) against the Python formulas applied to the
+        # FMU's final θ: "F_y = a / b / c N and c = d / e / f N s/m ..., k = g N/m, f0 = h N".
         for summary, scen in ((s1, "exp1"), (s3, "broadband")):
             m = re.search(r"F_y = (\S+) / (\S+) / (\S+) N and c = (\S+) / (\S+) / (\S+) N s/m at "
                           r"0 / 1 / 2.25 V, k = (\S+) N/m, f0 = (\S+) N", summary)
@@ -105,23 +108,28 @@ def test_paper_nrmse_matches_core(paper_run, cli_path, preset, identifier):
 
 
 def test_recovered_formulas_match_the_fmu_outputs(fmu_path):
-    """mr.bank_recovered / mr.paper_recovered (Python, docs/model.md §7 and the sliding limits of Eq. 6)
-    at the last sample's voltage = the FMU's outputs yield_force and post_yield_damping (Rust);
-    k and f0 = stiffness_hat and force_offset."""
+    """mr.bank_recovered / mr.bw_recovered / mr.paper_recovered (Python, docs/model.md §7, §8 and the
+    sliding limits of Eq. 6) at the last sample's voltage (û for the Bouc-Wen bank) = the FMU's
+    outputs yield_force and post_yield_damping (Rust); k and f0 = stiffness_hat and force_offset."""
     for identifier in IDENTIFIERS:
         res = mr.run_paper_exp1("spencer1997", duration=3.0, fmu=fmu_path, progress=False, identifier=identifier)
-        v_sample = float(res["v"][-2])  # the row at t carries the sample at t − Ts
+        # the row at t carries the sample at t − Ts, whose voltage is the u_hat read at t − Ts
+        v_sample = float(res["u_hat"][-2])
+        if identifier != "bw":
+            assert v_sample == float(res["v"][-2])
         rec = mr.recovered(res, v_sample, identifier)
         scale = max(abs(float(res["yield_force"][-1])), 1.0)
         assert float(rec["yield_force"]) == pytest.approx(float(res["yield_force"][-1]), rel=1e-9, abs=1e-9 * scale)
         assert float(rec["post_yield_damping"]) == pytest.approx(float(res["post_yield_damping"][-1]), rel=1e-9)
         assert float(rec["stiffness"]) == pytest.approx(float(res["stiffness_hat"][-1]), rel=1e-12, abs=1e-12)
         assert float(rec["force_offset"]) == pytest.approx(float(res["force_offset"][-1]), rel=1e-12, abs=1e-12)
-        if identifier == "bank":
+        if identifier in ("bank", "bw"):
             assert abs(float(rec["stiffness"])) > 100  # the bank did run: a real stiffness estimate
             assert all(res[t][-1] == 0.0 for t in mr.THETA)  # and the paper's identifier did not
         else:
             assert all(res[t][-1] == 0.0 for t in mr.BANK_THETA)
+        other = mr.BANK_THETA if identifier == "bw" else mr.BW_THETA
+        assert all(res[t][-1] == 0.0 for t in other)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -162,6 +170,23 @@ def test_bank_numbers_are_those_of_the_independent_implementation(paper_run):
         assert 0 < bank["broadband"]["nrmse"] < 0.25 and 0 < paper["broadband"]["nrmse"] < 0.5
 
 
+def test_bw_numbers_are_those_of_the_independent_implementation(paper_run):
+    """docs/model.md §8 quotes, for an independent implementation fed with the FMU's plant force,
+    0.29 % (alvarez2002) and 0.54 % (spencer1997) on experiment 1 and 0.86 % / 1.35 % on the
+    broadband scenario; the Bouc-Wen bank must beat the §7 bank on every run, and select ρ =
+    3.0-3.5e-5 for spencer1997 (1/c1(u) = 3.53-3.45e-5) and 1.5-2.0e-5 for alvarez2002."""
+    _, res = paper_run
+    a, s = (res["presets"][p]["bw"] for p in ("alvarez2002", "spencer1997"))
+    assert 0.0020 < a["exp1"]["nrmse"] <= 0.0035 and 0.0045 < s["exp1"]["nrmse"] <= 0.0065
+    assert 0 < a["broadband"]["nrmse"] <= 0.010 and 0 < s["broadband"]["nrmse"] <= 0.015
+    assert 1.5e-5 <= a["exp1"]["bw_rho"] <= 2.0e-5 and 3.0e-5 <= s["exp1"]["bw_rho"] <= 3.5e-5
+    for p in mr.PRESET_NAMES:
+        bw, bank = res["presets"][p]["bw"], res["presets"][p]["bank"]
+        assert all(x < y for x, y in zip(_nrmse_all(bw), _nrmse_all(bank))), p
+        share = bw["exp1"]["bw_selected_share"]
+        assert len(share) == 6 and abs(sum(share) - 1.0) < 1e-6 and max(share) > 0.9, share
+
+
 def _sliding_reference(preset: str, v: float) -> dict:
     """The plant's high-velocity sliding values, written out here from Eqs. 1a-1c (not the
     package's plant_sliding): z saturated at z_b = (A/(γ+β))^(1/n), so ż = 0, and y slow:
@@ -189,16 +214,18 @@ def test_sliding_reference_is_the_one_quoted_in_the_spec():
     np.testing.assert_allclose(pkg["stiffness"], [r["k"] for r in ref], rtol=1e-12)
 
 
+@pytest.mark.parametrize("identifier", ["bank", "bw"])
 @pytest.mark.parametrize("preset", mr.PRESET_NAMES)
-def test_bank_recovers_the_plant_sliding_values(paper_run, preset):
-    """What the bank recovers at the end of experiment 1 is the plant: F_y and c at 0, 1, 2.25 V
+def test_bank_recovers_the_plant_sliding_values(paper_run, preset, identifier):
+    """What the banks recover at the end of experiment 1 is the plant: F_y and c at 0, 1, 2.25 V
     within 10 % of the sliding values (or 5 N for the tiny 33 N yield force of alvarez2002 at 0 V,
     1 % of its 1 V value); k within 15 % of r·k0 + k1 (that reference neglects the motion of y:
     docs/model.md §7's independent implementation is 11 % off too); f0 within 5 N of −k1·x0. The JSON's
-    plant values are this reference."""
+    plant values are this reference. (The Bouc-Wen bank: within 5 % and 1 N on spencer1997,
+    tests/test_fmu_bw.py.)"""
     _, res = paper_run
     r = res["presets"][preset]
-    rec = r["bank"]["exp1"]["recovered"]
+    rec = r[identifier]["exp1"]["recovered"]
     for v in RVOLTS:
         ref = _sliding_reference(preset, float(v))
         assert rec["yield_force"][v] == pytest.approx(ref["F_y"], abs=max(0.10 * ref["F_y"], 5.0)), v
@@ -234,8 +261,24 @@ def test_identifier_keyword(fmu_path):
     paper = mr.simulate(t, x, xdot, v, identifier="paper", fmu=fmu_path)
     default = mr.simulate(t, x, xdot, v, fmu=fmu_path)
     assert np.array_equal(paper["F_hat"], default["F_hat"]) and np.all(paper["bank_theta_1"] == 0)
-    with pytest.raises(ValueError, match="4 .* or 20"):
+    with pytest.raises(ValueError, match="4 .*20 .*23"):
         mr.run_paper_exp2("alvarez2002", [1.0] * 5, fmu=fmu_path)
+    # the Bouc-Wen bank: 23 θ's and the ρ they were identified with
+    assert mr.identifier_model("bw") == 3 and mr.identifier_model(3) == 3 and mr.IDENTIFIERS["bw"] == 3
+    with pytest.raises(ValueError, match="rho"):
+        mr.frozen_start_values([1.0] * 23)
+    with pytest.raises(ValueError, match="rho"):
+        mr.frozen_start_values([1.0] * 20, rho=3e-5)
+    with pytest.raises(ValueError):
+        mr.run_paper_exp2("alvarez2002", [0.0] * 23, identifier="bank", rho=3e-5, fmu=fmu_path)
+    sv = mr.frozen_start_values([float(i) for i in range(23)], identifier="bw", rho=2.5e-5)
+    assert sv["identifier_model"] == 3 and sv["identification_enabled"] is False
+    assert [sv[f"bw_theta_start_{i + 1}"] for i in range(23)] == [float(i) for i in range(23)]
+    assert all(sv[f"bw_rho_{m}"] == 2.5e-5 for m in range(1, 7))
+    bw = mr.simulate(t, x, xdot, v, identifier="bw", fmu=fmu_path)
+    assert np.all(bw["theta1"] == 0) and np.all(bw["bank_theta_1"] == 0) and np.any(bw["bw_theta_23"] != 0)
+    assert bw["bw_selected"][0] == 1 and set(np.unique(bw["bw_selected"])) <= set(range(1, 7))
+    assert np.all(paper["bw_selected"] == 0) and np.all(paper["bw_theta_1"] == 0)
     with pytest.raises(ValueError):
         mr.run_paper_exp2("alvarez2002", [0.0] * 20, identifier="paper", fmu=fmu_path)
     with pytest.raises(ValueError):
@@ -355,7 +398,7 @@ def test_committed_docs_match_a_fresh_run(paper_run):
         for ident in IDENTIFIERS:
             c, f = committed["presets"][preset][ident], fresh["presets"][preset][ident]
             np.testing.assert_allclose(_nrmse_all(c), _nrmse_all(f), rtol=0, atol=1e-4, err_msg=f"{preset} {ident}")
-            key = "bank_theta" if ident == "bank" else "theta"
+            key = THETA_KEY[ident]
             np.testing.assert_allclose(c["exp1"][key], f["exp1"][key], rtol=1e-3,
                                        atol=1e-3 * max(abs(x) for x in f["exp1"][key]))
             for q in ("yield_force", "post_yield_damping"):
@@ -364,19 +407,22 @@ def test_committed_docs_match_a_fresh_run(paper_run):
     assert (ROOT / "docs" / "results.md").read_text() == _load_example("paper").markdown(committed)
 
 
-def test_run_paper_exp1_prints_both_identifiers(fmu_path, paper_run, capsys):
+def test_run_paper_exp1_prints_every_identifier(fmu_path, paper_run, capsys):
     """examples/run_paper_exp1.py (scripts/paper) prints, per preset, the paper model's θ̂ lines and
-    the bank's NRMSE and recovered F_y, c, k, f0: the same numbers as examples/paper.py."""
+    the banks' NRMSE and recovered F_y, c, k, f0 (and the Bouc-Wen bank's ρ): the same numbers as
+    examples/paper.py."""
     _, res = paper_run
     example = _load_example("run_paper_exp1")
     assert example.main(["--fmu", str(fmu_path), "--preset", "spencer1997"]) == 0
     text = capsys.readouterr().out
     r = res["presets"]["spencer1997"]
     assert "theta_hat = [" in text and "sigma0 = " in text
-    assert text.count("force NRMSE over 6-36 s:") == 2
+    assert text.count("force NRMSE over 6-36 s:") == 3
     for ident in IDENTIFIERS:
         assert f"force NRMSE over 6-36 s: {100 * r[ident]['exp1']['nrmse']:.3f} %" in text, ident
-    rec = r["bank"]["exp1"]["recovered"]
-    assert "F_y = " + " / ".join(f"{rec['yield_force'][v]:.1f}" for v in RVOLTS) + " N" in text
-    assert "c   = " + " / ".join(f"{rec['post_yield_damping'][v]:.1f}" for v in RVOLTS) + " N s/m" in text
-    assert f"k   = {rec['stiffness']:.1f} N/m" in text and f"f0 = {rec['force_offset']:.2f} N" in text
+    for ident in ("bank", "bw"):
+        rec = r[ident]["exp1"]["recovered"]
+        assert "F_y = " + " / ".join(f"{rec['yield_force'][v]:.1f}" for v in RVOLTS) + " N" in text
+        assert "c   = " + " / ".join(f"{rec['post_yield_damping'][v]:.1f}" for v in RVOLTS) + " N s/m" in text
+        assert f"k   = {rec['stiffness']:.1f} N/m" in text and f"f0 = {rec['force_offset']:.2f} N" in text
+    assert f"reported model rho = {r['bw']['exp1']['bw_rho']:g} m/(N s)" in text

@@ -1,7 +1,7 @@
 """The FMI 3.0 FMU (target/fmu/MRDamper-fmi3.fmu) through fmpy's FMU3Slave and simulate_fmu.
 
 It must give the FMI 2.0 FMU's numbers bit for bit (same core, same binary): both experiments,
-both presets, both identifier models, every output, every row (the row convention of
+both presets, all three identifier models, every output (the Integer bw_selected too), every row (the row convention of
 ``fmu_harness``). Beyond that, FMI 3.0's own rules: time as the independent variable, the
 unsupported functions answering fmi3Error with a message, FMU states with their own serialized
 format.
@@ -20,11 +20,12 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave, fmi3Float64, fmi3ValueReference
 
-from fmu_harness import INPUTS, OUTPUTS, PRESETS, bits
+from fmu_harness import INPUTS, INTEGER_OUTPUTS, OUTPUTS, PRESETS, bits
 
 ROOT = Path(__file__).resolve().parent.parent
 FMU3 = ROOT / "target" / "fmu" / "MRDamper-fmi3.fmu"
 BANK_THETA = [f"bank_theta_{i}" for i in range(1, 21)]
+IDENTIFIER_MODEL = {"paper": 1, "bank": 2, "bw": 3}
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +59,7 @@ class Damper3:
         self.fmu.instantiate(loggingOn=True, logMessage=self._on_log)
         self._in_vr = (fmi3ValueReference * len(INPUTS))(*[self.vr(n) for n in INPUTS])
         self._out_vr = (fmi3ValueReference * len(OUTPUTS))(*[self.vr(n) for n in OUTPUTS])
+        self._int_vr = [self.vr(n) for n in INTEGER_OUTPUTS]
 
     def _on_log(self, env, status, category, message):
         self.log.append((int(status), category.decode(), message.decode()))
@@ -80,18 +82,23 @@ class Damper3:
             else:
                 raise AssertionError(f"{name}: type {v.type}")
 
-    def simulate(self, times, inputs, params=None) -> np.ndarray:
+    def simulate(self, times, inputs, params=None, integers: bool = False) -> np.ndarray:
+        """Rows as fmu_harness.Damper.run's (with ``integers``: INTEGER_OUTPUTS, Int32 here, after
+        the Float64 outputs)."""
         self.fmu.enterInitializationMode(startTime=times[0])
         if params:
             self.set(params)
         self.fmu.setFloat64(list(self._in_vr), list(inputs[0]))
         self.fmu.exitInitializationMode()
-        rows = np.empty((len(times), len(OUTPUTS)))
+        m = len(OUTPUTS)
+        rows = np.empty((len(times), m + (len(INTEGER_OUTPUTS) if integers else 0)))
         out_vr = list(self._out_vr)
         in_vr = list(self._in_vr)
         for i in range(len(times)):
             self.fmu.setFloat64(in_vr, list(inputs[i]))
-            rows[i] = self.fmu.getFloat64(out_vr)
+            rows[i, :m] = self.fmu.getFloat64(out_vr)
+            if integers:
+                rows[i, m:] = self.fmu.getInt32(self._int_vr)
             if i + 1 < len(times):
                 self.fmu.doStep(times[i], times[i + 1] - times[i])
         return rows
@@ -122,13 +129,17 @@ def exp_tables(cli, preset, identifier):
     return cli.exp1(preset, identifier), cli.exp2(preset, identifier)
 
 
-@pytest.mark.parametrize("identifier", ["paper", "bank"])
+@pytest.mark.parametrize("identifier", ["paper", "bank", "bw"])
 @pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
 def test_fmi3_equals_fmi2_bit_for_bit(preset, identifier, cli, damper, damper3):
     """Experiments 1 and 2 (exp. 2 frozen at exp. 1's final estimate, as docs/results.md runs
-    them), every output, every row: the FMI 3.0 FMU's numbers are the FMI 2.0 FMU's."""
+    them), every output, every row: the FMI 3.0 FMU's numbers are the FMI 2.0 FMU's. The Bouc-Wen
+    bank's exp. 2 is frozen as the CLI's: θ̂(0) = the reported θ̂ for every model and every
+    bw_rho_m = the reported ρ; its bw_selected (Integer / Int32) is compared too."""
     params = dict(PRESETS[preset])
-    params["identifier_model"] = 1 if identifier == "paper" else 2
+    params["identifier_model"] = IDENTIFIER_MODEL[identifier]
+    integers = identifier == "bw"
+    names = list(OUTPUTS) + (list(INTEGER_OUTPUTS) if integers else [])
     exp1, exp2 = exp_tables(cli, preset, identifier)
     for name, table, extra in (("exp1", exp1, {}), ("exp2", exp2, None)):
         if extra is None:
@@ -138,19 +149,29 @@ def test_fmi3_equals_fmi2_bit_for_bit(preset, identifier, cli, damper, damper3):
             extra = {"identification_enabled": False}
             if identifier == "paper":
                 extra.update({f"theta{k}_start": last[col[f"theta{k}"]] for k in range(1, 5)})
-            else:
+            elif identifier == "bank":
                 extra.update({f"bank_theta_start_{k}": last[col[f"bank_theta_{k}"]] for k in range(1, 21)})
+            else:
+                extra.update({f"bw_theta_start_{k}": last[col[f"bw_theta_{k}"]] for k in range(1, 24)})
+                extra.update({f"bw_rho_{m}": last[col["bw_rho"]] for m in range(1, 7)})
         times = table.col("time").tolist()
         inputs = table.cols(INPUTS).tolist()
-        rows2 = damper(f"{name}-2").simulate(times, inputs, {**params, **extra})
+        rows2 = damper(f"{name}-2").simulate(times, inputs, {**params, **extra}, integers=integers)
         d3 = damper3(f"{name}-3")
-        rows3 = d3.simulate(times, inputs, {**params, **extra})
+        rows3 = d3.simulate(times, inputs, {**params, **extra}, integers=integers)
         assert not d3.errors(), d3.errors()
         differ = np.argwhere(bits(rows2) != bits(rows3))
         assert differ.size == 0, (
             f"{preset} {identifier} {name}: {len(differ)} values differ, first at row "
-            f"{differ[0][0]}, {OUTPUTS[differ[0][1]]}: {rows2[tuple(differ[0])]!r} vs {rows3[tuple(differ[0])]!r}"
+            f"{differ[0][0]}, {names[differ[0][1]]}: {rows2[tuple(differ[0])]!r} vs {rows3[tuple(differ[0])]!r}"
         )
+        if integers:
+            # and they are the CLI's (the same core): bw_selected bit for bit, the rest to 1e-12
+            assert np.array_equal(rows2[:, -1], table.col("bw_selected")), f"{preset} {name}: bw_selected"
+            if name == "exp1":
+                assert len(set(rows2[1:, -1].tolist())) > 1  # the selection did switch
+            else:
+                assert np.all(rows2[1:, -1] == 1.0)  # frozen: model 1, whose ρ is the one identified
 
 
 def test_time_is_the_independent_variable_and_cannot_be_set(damper3):

@@ -614,9 +614,9 @@ def names_it(name: str, message: str) -> bool:
 
 
 @pytest.mark.parametrize("mode", ["instantiated", "initialization"])
-@pytest.mark.parametrize("value", [0, 3])
+@pytest.mark.parametrize("value", [0, 4])
 def test_invalid_identifier_model_is_refused(value, mode, fmu_dir, model_description):
-    """d) identifier_model outside {1, 2} gives fmi2Error, at fmi2SetInteger or at the latest at
+    """d) identifier_model outside {1, 2, 3} (3 = the Bouc-Wen bank of docs/model.md §8) gives fmi2Error, at fmi2SetInteger or at the latest at
     fmi2ExitInitializationMode, with a logged message naming identifier_model."""
     names = {v.name for v in model_description.modelVariables}
     assert "identifier_model" in names, missing_message(["identifier_model"])

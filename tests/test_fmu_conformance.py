@@ -11,7 +11,7 @@ import fmpy
 from fmpy.validation import validate_fmu
 import numpy as np
 
-from fmu_harness import INPUTS, OUTPUTS, PRESETS, THETA
+from fmu_harness import BW_THETA, INPUTS, INTEGER_OUTPUTS, OUTPUTS, PRESETS, THETA
 
 PLANT = list(PRESETS["alvarez2002"])
 IDENTIFIER = {
@@ -45,6 +45,15 @@ IDENTIFIER = {
     "bank_covariance_trace_max": ("Real", "fixed", 1e6),
     # a bank identified before, frozen (docs/model.md §7; experiment 2 of the bank)
     **{f"bank_theta_start_{i}": ("Real", "fixed", 0.0) for i in range(1, 21)},
+    # the Bouc-Wen bank and the general inverse (docs/model.md §8, the last section of docs/interface.md)
+    **{f"bw_rate_{j}": ("Real", "fixed", r) for j, r in enumerate((2000.0, 5000.0, 10000.0, 20000.0, 50000.0, 100000.0), 1)},
+    **{f"bw_rho_{m}": ("Real", "fixed", r) for m, r in enumerate((1.5e-5, 2e-5, 2.5e-5, 3e-5, 3.5e-5, 4e-5), 1)},
+    "bw_eta": ("Real", "fixed", 200.0),
+    "bw_selection_time": ("Real", "fixed", 0.5),
+    "bw_P0": ("Real", "fixed", 100.0),
+    "bw_covariance_trace_max": ("Real", "fixed", 1e6),
+    **{f"bw_theta_start_{i}": ("Real", "fixed", 0.0) for i in range(1, 24)},
+    "v_max": ("Real", "tunable", 2.25),
 }
 UNITS = {
     "x": "m",
@@ -78,6 +87,26 @@ UNITS = {
     "bank_theta_18": "N.s/(m.V)",
     "bank_theta_19": "N/m",
     "bank_theta_20": "N",
+    # the Bouc-Wen bank (docs/model.md §8 order): w_j·Q (w dimensionless), ẋ·Q, x, 1
+    "F_desired": "N",
+    "bw_rate_1": "1/m",
+    "bw_rho_1": "m/(N.s)",
+    "bw_rho": "m/(N.s)",
+    "bw_eta": "1/s",
+    "bw_selection_time": "s",
+    "v_max": "V",
+    "u_hat": "V",
+    "d2F_hat_dv2": "N/V2",
+    "v_inverse": "V",
+    **{f"bw_theta_{3 * j + 1}": "N" for j in range(6)},
+    **{f"bw_theta_{3 * j + 2}": "N/V" for j in range(6)},
+    **{f"bw_theta_{3 * j + 3}": "N/V2" for j in range(6)},
+    "bw_theta_19": "N.s/m",
+    "bw_theta_20": "N.s/(m.V)",
+    "bw_theta_21": "N.s/(m.V2)",
+    "bw_theta_22": "N/m",
+    "bw_theta_23": "N",
+    **{f"bw_theta_start_{i}": u for i, u in ((1, "N"), (2, "N/V"), (3, "N/V2"), (19, "N.s/m"), (22, "N/m"), (23, "N"))},
 }
 
 
@@ -111,13 +140,15 @@ def test_model_description_is_the_interface_contract(model_description):
     assert {"logStatusWarning", "logStatusError", "logAll"} <= {c.name for c in md.logCategories}
 
     v = {x.name: x for x in md.modelVariables}
-    expected = set(INPUTS) | set(OUTPUTS) | set(PLANT) | set(IDENTIFIER)
+    expected = set(INPUTS) | set(OUTPUTS) | set(INTEGER_OUTPUTS) | set(PLANT) | set(IDENTIFIER)
     assert set(v) == expected, f"extra: {set(v) - expected}, missing: {expected - set(v)}"
     for name in INPUTS:
         assert (v[name].causality, v[name].variability, v[name].type) == ("input", "continuous", "Real")
         assert float(v[name].start) == 0.0
     for name in OUTPUTS:
         assert (v[name].causality, v[name].type) == ("output", "Real"), name
+    for name in INTEGER_OUTPUTS:  # bw_selected: the index of the reported model
+        assert (v[name].causality, v[name].variability, v[name].type) == ("output", "discrete", "Integer"), name
     for name, value in PRESETS["alvarez2002"].items():
         var = v[name]
         assert (var.causality, var.variability, var.type) == ("parameter", "fixed", "Real"), name
@@ -138,13 +169,19 @@ def test_model_description_is_the_interface_contract(model_description):
 
     # ModelStructure: every output listed; F depends directly on x and xdot, F_hat and theta don't
     outputs = {u.variable.name: {d.name for d in (u.dependencies or [])} for u in md.outputs}
-    assert set(outputs) == set(OUTPUTS)
+    assert set(outputs) == set(OUTPUTS) | set(INTEGER_OUTPUTS)
     assert {"x", "xdot"} <= outputs["F"]
-    for name in ("F_hat", "F_error", *THETA, "yield_force", "bank_theta_1"):
+    for name in ("F_hat", "F_error", *THETA, "yield_force", "bank_theta_1", *BW_THETA, "bw_rho", "bw_selected"):
         assert not (outputs[name] & set(INPUTS)), f"{name} must not depend on inputs directly"
     # the inverse model is evaluated at the current inputs (docs/interface.md)
     assert outputs["F_hat_v0"] == {"x", "xdot"} and outputs["dF_hat_dv"] == {"xdot"}
-    assert {u.variable.name for u in md.initialUnknowns} == set(OUTPUTS)
+    assert outputs["d2F_hat_dv2"] <= {"x", "xdot"}
+    # v_inverse depends on F_desired, x, xdot and (its fallback) F_measured; nothing else on F_desired
+    assert outputs["v_inverse"] == {"x", "xdot", "F_measured", "F_desired"}
+    for name, deps in outputs.items():
+        if name != "v_inverse":
+            assert "F_desired" not in deps, f"{name} must not depend on F_desired"
+    assert {u.variable.name for u in md.initialUnknowns} == set(OUTPUTS) | set(INTEGER_OUTPUTS)
 
 
 def test_inputs_carry_start_values_and_no_initial(fmu_path):

@@ -224,7 +224,7 @@ def test_interleaved_instances_equal_separate_runs(cli, damper):
     table = cli.exp1().head(2001)
     times = table.col("time").tolist()
     base = table.cols(INPUTS).tolist()
-    scaled = [(0.6 * x, 0.6 * xd, 2.0 - v, f) for x, xd, v, f in base]
+    scaled = [(0.6 * x, 0.6 * xd, 2.0 - v, f, fd) for x, xd, v, f, fd in base]
     configs = [
         ("a", {}, base),
         ("b", dict(PRESETS["spencer1997"]), base),

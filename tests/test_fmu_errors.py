@@ -103,6 +103,24 @@ INVALID_PARAMETERS = [
     ("theta1_start", NAN),
     ("identifier_source", 0),
     ("identifier_source", 3),
+    # the identifier model (1, 2 or 3) and the Bouc-Wen bank (docs/model.md §8, docs/interface.md)
+    ("identifier_model", 0),
+    ("identifier_model", 4),
+    ("bw_rate_1", 0.0),
+    ("bw_rate_6", NAN),
+    ("bw_rho_1", 0.0),
+    ("bw_rho_4", -3e-5),
+    ("bw_rho_6", INF),
+    ("bw_eta", -1.0),
+    ("bw_eta", 0.0),
+    ("bw_selection_time", 0.0),
+    ("bw_P0", 0.0),
+    ("bw_P0", NAN),
+    ("bw_covariance_trace_max", -1.0),
+    ("bw_theta_start_1", NAN),
+    ("bw_theta_start_23", INF),
+    ("v_max", -1.0),
+    ("v_max", NAN),
 ]
 
 
@@ -137,8 +155,10 @@ def test_invalid_tunable_value_during_the_run(damper, short, reference):
     state = d.get_state()
     expect_error(d, lambda: d.set({"lambda": 1.5}), "lambda")
     expect_error(d, lambda: d.set({"lambda": NAN}), "lambda")
+    expect_error(d, lambda: d.set({"v_max": -1.0}), "v_max")
+    expect_error(d, lambda: d.set({"v_max": NAN}), "v_max")
     d.set_state(state)
-    assert d.get("lambda") == 0.999
+    assert d.get("lambda") == 0.999 and d.get("v_max") == 2.25
     rows = d.run(times, inputs, 20, 40)
     assert np.array_equal(bits(rows), bits(reference[20:]))
 
@@ -148,7 +168,7 @@ def test_invalid_tunable_value_during_the_run(damper, short, reference):
 
 
 @pytest.mark.parametrize("value", [NAN, INF, -INF], ids=["nan", "inf", "-inf"])
-@pytest.mark.parametrize("name", ["x", "xdot", "v"])
+@pytest.mark.parametrize("name", ["x", "xdot", "v", "F_desired"])
 def test_non_finite_input_is_rejected(name, value, damper, short, reference):
     times, inputs = short
     d = damper(f"input-{name}")
@@ -169,7 +189,7 @@ def test_non_finite_input_is_rejected(name, value, damper, short, reference):
     assert np.array_equal(bits(d.run(times, inputs, 20, 40)), bits(reference[20:]))
 
 
-@pytest.mark.parametrize("name", ["x", "xdot", "v"])
+@pytest.mark.parametrize("name", ["x", "xdot", "v", "F_desired"])
 def test_non_finite_input_at_initialization_is_rejected(name, damper, short, reference):
     times, inputs = short
     d = damper(f"init-input-{name}")
@@ -353,7 +373,8 @@ def test_initialization_calls_out_of_order_are_refused(damper, short, reference)
     assert_recovers_by_reset(d, short, reference)
 
 
-@pytest.mark.parametrize("name,value", [("sample_period", 0.002), ("c0a", 2500.0), ("identifier_source", 2), ("P0_1", 1e9)])
+@pytest.mark.parametrize("name,value", [("sample_period", 0.002), ("c0a", 2500.0), ("identifier_source", 2), ("P0_1", 1e9),
+                                        ("identifier_model", 3), ("bw_rho_1", 2e-5), ("bw_theta_start_7", 1.0)])
 def test_fixed_parameter_after_initialization_is_refused(name, value, damper, short, reference):
     times, inputs = short
     d = damper(f"fixed-{name}")
@@ -369,9 +390,9 @@ def test_tunable_parameters_are_accepted_after_initialization(damper, short):
     times, inputs = short
     d = damper("tunable-ok")
     d.initialize(None, inputs[0], times[0])
-    d.set({"lambda": 0.998, "identification_enabled": False})
+    d.set({"lambda": 0.998, "identification_enabled": False, "v_max": 1.5})
     d.run(times, inputs)
-    assert d.get("lambda") == 0.998 and d.get("identification_enabled") is False
+    assert d.get("lambda") == 0.998 and d.get("identification_enabled") is False and d.get("v_max") == 1.5
     assert not d.errors(), d.errors()
 
 

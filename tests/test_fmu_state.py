@@ -21,52 +21,73 @@ def run_data(cli):
     return table.col("time").tolist(), table.cols(INPUTS).tolist()
 
 
-def test_get_set_state_rolls_back_bit_for_bit(damper, run_data):
+def with_f_desired(inputs):
+    """The inputs with a moving F_desired (the column is 0 in the CLI's scenarios): v_inverse,
+    the only output that depends on it, then changes from row to row."""
+    return [[*row[:4], 400.0 * np.sin(0.013 * i)] for i, row in enumerate(inputs)]
+
+
+# identifier_model: 1 (the paper's, the FMU's default), 2 (the bank), 3 (the Bouc-Wen bank of
+# docs/model.md §8, whose state holds six models' θ̂, P, observers, selection costs and û)
+MODELS = [1, 2, 3]
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_get_set_state_rolls_back_bit_for_bit(model, damper, run_data):
     times, inputs = run_data
-    reference = damper("reference").simulate(times, inputs)
+    params = None if model == 1 else {"identifier_model": model}
+    if model == 3:
+        inputs = with_f_desired(inputs)
+    integers = model == 3  # bw_selected too
+    reference = damper("reference").simulate(times, inputs, params, integers=integers)
 
     d = damper("rollback")
-    d.initialize(None, inputs[0], times[0])
-    head = d.run(times, inputs, 0, 1000)
+    d.initialize(params, inputs[0], times[0])
+    head = d.run(times, inputs, 0, 1000, integers=integers)
     state = d.get_state()
-    first = d.run(times, inputs, 1000, 3000)
+    first = d.run(times, inputs, 1000, 3000, integers=integers)
     # taking the state changed nothing
     assert np.array_equal(bits(np.vstack([head, first[1:]])), bits(reference))
 
     # wander off: tunable parameters changed, input derivatives set, more steps
-    d.set({"identification_enabled": False, "lambda": 0.99})
+    d.set({"identification_enabled": False, "lambda": 0.99, "v_max": 1.1})
     d.set_input_derivatives(3.0, -1.0)
     d.do_step(times[3000], 0.01)
 
     d.set_state(state)
-    second = d.run(times, inputs, 1000, 3000)
+    second = d.run(times, inputs, 1000, 3000, integers=integers)
     assert np.array_equal(bits(second), bits(first)), "continuation after fmi2SetFMUstate differs"
-    assert d.get("identification_enabled") is True and d.get("lambda") == 0.999
+    assert d.get("identification_enabled") is True and d.get("lambda") == 0.999 and d.get("v_max") == 2.25
 
     # the same state a second time; then a state overwritten in place (fmi2GetFMUstate on it)
     d.set_state(state)
-    third = d.run(times, inputs, 1000, 2000)
+    third = d.run(times, inputs, 1000, 2000, integers=integers)
     assert np.array_equal(bits(third), bits(first[:1001]))
     d.get_state(into=state)
     d.run(times, inputs, 2000, 2500)
     d.set_state(state)
-    fourth = d.run(times, inputs, 2000, 3000)
+    fourth = d.run(times, inputs, 2000, 3000, integers=integers)
     assert np.array_equal(bits(fourth), bits(first[1000:]))
     d.free_state(state)
     assert not d.errors(), d.errors()
 
 
-def test_state_of_one_instance_restores_in_another(damper, run_data):
+@pytest.mark.parametrize("model", MODELS)
+def test_state_of_one_instance_restores_in_another(model, damper, run_data):
     times, inputs = run_data
+    integers = model == 3
+    if model == 3:
+        inputs = with_f_desired(inputs)
     a = damper("a")
-    a.initialize(None, inputs[0], times[0])
+    a.initialize({"identifier_model": model}, inputs[0], times[0])
     a.run(times, inputs, 0, 800)
     state_blob = a.serialize(a.get_state())
-    expected = a.run(times, inputs, 800, 1600)
+    expected = a.run(times, inputs, 800, 1600, integers=integers)
     b = damper("b")
-    b.initialize({"lambda": 0.9}, inputs[0], times[0])  # a different configuration, overwritten
+    # a different configuration (another identifier model too), overwritten by the state
+    b.initialize({"lambda": 0.9, "identifier_model": 1 + model % 3, "bw_rho_2": 7e-5}, inputs[0], times[0])
     b.set_state(b.deserialize(state_blob))
-    assert np.array_equal(bits(b.run(times, inputs, 800, 1600)), bits(expected))
+    assert np.array_equal(bits(b.run(times, inputs, 800, 1600, integers=integers)), bits(expected))
 
 
 CHILD = textwrap.dedent(
@@ -88,7 +109,7 @@ CHILD = textwrap.dedent(
     state = d.deserialize(blob)
     d.set_state(state)
     d.free_state(state)
-    rows = d.run(times, inputs, first, len(times) - 1)
+    rows = d.run(times, inputs, first, len(times) - 1, integers=True)
     np.save(out_path, rows)
     assert not d.errors(), d.errors()
     d.close()
@@ -97,17 +118,23 @@ CHILD = textwrap.dedent(
 )
 
 
-def test_serialized_state_restores_in_a_fresh_process(damper, run_data, fmu_dir, tmp_path):
+@pytest.mark.parametrize("model", MODELS)
+def test_serialized_state_restores_in_a_fresh_process(model, damper, run_data, fmu_dir, tmp_path):
     times, inputs = run_data
+    if model == 3:
+        inputs = with_f_desired(inputs)
     d = damper("serialize")
-    # a non-default fixed parameter and a tunable one changed during the run are part of the state
-    d.initialize({"sample_period": 0.0007}, inputs[0], times[0])
+    # non-default fixed parameters and tunable ones changed during the run are part of the state
+    params = {"sample_period": 0.0007, "identifier_model": model}
+    if model == 3:
+        params.update({"bw_rho_3": 2.7e-5, "bw_eta": 170.0, "bw_selection_time": 0.3})
+    d.initialize(params, inputs[0], times[0])
     d.run(times, inputs, 0, 1200)
-    d.set({"lambda": 0.997})
+    d.set({"lambda": 0.997, "v_max": 1.9})
     state = d.get_state()
     blob = d.serialize(state)
     assert len(blob) == d.serialized_size(state) > 0
-    expected = d.run(times, inputs, 1200, 2400)
+    expected = d.run(times, inputs, 1200, 2400, integers=True)
     d.free_state(state)
 
     blob_path = tmp_path / "state.bin"

@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 
 from fmu_harness import (
+    BW_THETA,
     CLI_HEADER,
     INPUTS,
+    INTEGER_OUTPUTS,
     OUTPUTS,
     PRESETS,
     THETA,
@@ -30,8 +32,18 @@ def plant(preset: str) -> dict:
 
 
 def assert_matches(rows, table, what, first_row=0):
+    """Every Real output to RTOL; rows read with ``integers=True`` carry INTEGER_OUTPUTS
+    (bw_selected) after them, which must equal the CLI's exactly."""
+    m = len(OUTPUTS)
     expected = table.cols(OUTPUTS)[first_row : first_row + len(rows)]
-    problems = column_mismatches(rows, expected, OUTPUTS, RTOL)
+    problems = column_mismatches(rows[:, :m], expected, OUTPUTS, RTOL)
+    if rows.shape[1] > m:
+        ints = table.cols(INTEGER_OUTPUTS)[first_row : first_row + len(rows)]
+        for k, name in enumerate(INTEGER_OUTPUTS):
+            bad = np.flatnonzero(rows[:, m + k] != ints[:, k])
+            if bad.size:
+                problems.append(f"{name}: {bad.size} rows differ, first {int(bad[0])}: "
+                                f"{rows[bad[0], m + k]!r} vs {ints[bad[0], k]!r}")
     assert not problems, f"{what}: FMU differs from the CLI:\n  " + "\n  ".join(problems)
 
 
@@ -73,6 +85,39 @@ def test_paper_exp2_with_the_bank_matches_cli(preset, cli, damper):
     d = damper(f"exp2-bank-{preset}")
     rows = d.simulate(table.col("time").tolist(), table.cols(INPUTS).tolist(), params)
     assert_matches(rows, table, f"paper-exp2 {preset}, bank")
+    assert not d.errors(), d.errors()
+
+
+@pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
+def test_paper_exp1_with_the_bw_bank_matches_cli(preset, cli, damper):
+    """identifier_model = 3 (docs/model.md §8) through the FMU and `mrdamper --identifier bw`:
+    every output, bw_selected included."""
+    table = cli.exp1(preset, "bw")
+    times = table.col("time").tolist()
+    d = damper(f"exp1-bw-{preset}")
+    rows = d.simulate(times, table.cols(INPUTS).tolist(), {**plant(preset), "identifier_model": 3}, integers=True)
+    assert_matches(rows, table, f"paper-exp1 {preset}, bw")
+    assert not d.errors(), d.errors()
+    col = {name: k for k, name in enumerate(OUTPUTS)}
+    assert np.all(rows[-1, [col[n] for n in BW_THETA]] != 0.0)
+    assert np.all(rows[:, [col[n] for n in (*THETA, *BANK_THETA)]] == 0.0)
+    assert len(set(rows[1:, -1].tolist())) > 1, "the reported model never switched"
+
+
+@pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
+def test_paper_exp2_with_the_bw_bank_matches_cli(preset, cli, damper):
+    """The Bouc-Wen bank frozen at the end of experiment 1 as the CLI freezes it: θ̂(0) = the
+    reported model's bw_theta for every model, every bw_rho_m = the reported bw_rho."""
+    last = cli.exp1(preset, "bw")
+    theta = last.cols(BW_THETA)[-1].tolist()
+    rho = float(last.col("bw_rho")[-1])
+    table = cli.exp2(preset, "bw")
+    params = {**plant(preset), "identifier_model": 3, "identification_enabled": False}
+    params.update({f"bw_theta_start_{k + 1}": theta[k] for k in range(23)})
+    params.update({f"bw_rho_{m}": rho for m in range(1, 7)})
+    d = damper(f"exp2-bw-{preset}")
+    rows = d.simulate(table.col("time").tolist(), table.cols(INPUTS).tolist(), params, integers=True)
+    assert_matches(rows, table, f"paper-exp2 {preset}, bw")
     assert not d.errors(), d.errors()
 
 
@@ -129,18 +174,21 @@ def irregular_grid(start: float, duration: float, seed: int) -> list[float]:
     return times
 
 
+@pytest.mark.parametrize("identifier,model", [("paper", 1), ("bw", 3)])
 @pytest.mark.parametrize("start", [0.0, 0.25])
-def test_variable_step_sizes_match_cli(start, cli, damper, tmp_path):
+def test_variable_step_sizes_match_cli(start, identifier, model, cli, damper, tmp_path):
+    """Irregular communication steps; for the Bouc-Wen bank (a discrete-time identifier: samples
+    inside a step use the inputs as extended inside it) bw_selected too."""
     times = irregular_grid(start, 3.0, seed=2002)
     steps = np.diff(times)
     assert steps.min() < 1e-3 / 2 and steps.max() > 3e-3  # samples: none in some steps, 3 in others
     inputs = [exp1_inputs(t) for t in times]
     path = write_csv(tmp_path / "irregular.csv", ["time", "x", "xdot", "v"], [times, *zip(*inputs)])
-    table = cli.table("simulate", "--inputs", path)
+    table = cli.table("simulate", "--inputs", path, "--identifier", identifier)
     assert table.col("time").tolist() == times, "the CSV round trip must keep the exact times"
     d = damper("irregular")
-    rows = d.simulate(times, inputs)
-    assert_matches(rows, table, f"irregular steps from t = {start}")
+    rows = d.simulate(times, inputs, {"identifier_model": model}, integers=model == 3)
+    assert_matches(rows, table, f"irregular steps from t = {start}, {identifier}")
     assert not d.errors(), d.errors()
 
 
@@ -187,6 +235,17 @@ PARAMETER_CASES = {
          "--bank-trace-max", "3000", "--lambda", "0.998"],
     ),
     "bank_freeze": ({"identifier_model": 2, "identification_enabled": False}, ["--identifier", "bank", "--freeze"]),
+    "bw": ({"identifier_model": 3}, ["--identifier", "bw"]),
+    "bw_settings": (
+        {"identifier_model": 3, "bw_rate_1": 1500.0, "bw_rate_2": 4000.0, "bw_rate_3": 9000.0, "bw_rate_4": 25000.0,
+         "bw_rate_5": 60000.0, "bw_rate_6": 90000.0, "bw_rho_1": 1e-5, "bw_rho_2": 1.8e-5, "bw_rho_3": 2.2e-5,
+         "bw_rho_4": 2.9e-5, "bw_rho_5": 3.6e-5, "bw_rho_6": 5e-5, "bw_eta": 150.0, "bw_selection_time": 0.2,
+         "bw_P0": 30.0, "bw_covariance_trace_max": 2e4, "lambda": 0.998},
+        ["--identifier", "bw", "--bw-rates", "1500,4000,9000,25000,60000,90000",
+         "--bw-rhos", "1e-5,1.8e-5,2.2e-5,2.9e-5,3.6e-5,5e-5", "--bw-eta", "150", "--bw-selection-time", "0.2",
+         "--bw-p0", "30", "--bw-trace-max", "2e4", "--lambda", "0.998"],
+    ),
+    "bw_freeze": ({"identifier_model": 3, "identification_enabled": False}, ["--identifier", "bw", "--freeze"]),
     "plant": (
         {"c0a": 2500.0, "k1": 800.0, "x0": 0.05, "n": 1.5, "eta": 120.0},
         ["--param", "c0a=2500", "--param", "k1=800", "--param", "x0=0.05", "--param", "n=1.5", "--param", "eta=120"],
@@ -267,6 +326,31 @@ def test_identifier_source_measured_with_dropouts_matches_cli(cli, damper, tmp_p
     rows = d.simulate(table.col("time").tolist(), table.cols(INPUTS).tolist(), {"identifier_source": 2})
     assert_matches(rows, table, "identifier_source = 2 with dropouts")
     assert not d.errors(), d.errors()
+
+
+@pytest.mark.parametrize("source", ["plant", "measured"])
+@pytest.mark.parametrize("identifier,model", [("paper", 1), ("bank", 2), ("bw", 3)])
+def test_f_desired_and_v_max_match_cli(identifier, model, source, cli, damper, tmp_path):
+    """An --inputs CSV with an F_desired column, and --v-max (docs/model.md §8): v_inverse, u_hat,
+    d2F_hat_dv2 and every other output equal the CLI's, for each identifier model and force
+    source (the fallback's F_fit is F or F_measured)."""
+    table = cli.exp1().head(3001)
+    t = table.col("time")
+    rng = np.random.default_rng(11)
+    fd = 500.0 * np.sin(2 * np.pi * 1.3 * t) + rng.normal(0.0, 100.0, len(t))
+    fm = 1.05 * table.col("F") + rng.normal(0.0, 20.0, len(t))
+    cols = [t, table.col("x"), table.col("xdot"), table.col("v"), fm, fd]
+    path = write_csv(tmp_path / f"fd-{identifier}-{source}.csv", ["time", *INPUTS], cols)
+    options = ["--identifier", identifier, "--v-max", "1.7"] + (["--source", "measured"] if source == "measured" else [])
+    out = cli.table("simulate", "--inputs", path, *options)
+    assert np.array_equal(out.col("F_desired"), fd) and np.array_equal(out.col("F_measured"), fm)
+    params = {"identifier_model": model, "v_max": 1.7, **({"identifier_source": 2} if source == "measured" else {})}
+    d = damper(f"fd-{identifier}-{source}")
+    rows = d.simulate(out.col("time").tolist(), out.cols(INPUTS).tolist(), params, integers=True)
+    assert_matches(rows, out, f"F_desired, v_max 1.7, {identifier}, {source}")
+    assert not d.errors(), d.errors()
+    vi = rows[:, OUTPUTS.index("v_inverse")]
+    assert np.all((vi >= 0.0) & (vi <= 1.7)) and np.any(vi == 1.7) and np.any((vi > 0.0) & (vi < 1.7))
 
 
 def test_measured_source_fed_the_plant_force_reproduces_the_plant_source(cli, damper):

@@ -34,7 +34,7 @@ def _summary_numbers(cli, *args) -> list[float]:
 
 
 @pytest.mark.parametrize("preset", ["alvarez2002", "spencer1997"])
-@pytest.mark.parametrize("identifier", ["paper", "bank"])
+@pytest.mark.parametrize("identifier", ["paper", "bank", "bw"])
 def test_results_table_is_the_clis(cli, preset, identifier):
     row = re.search(rf"^\| {preset} \| {identifier} \| (.*) \|$", README, flags=re.M)
     assert row, f"no README row for {preset}, {identifier}"
@@ -46,13 +46,14 @@ def test_results_table_is_the_clis(cli, preset, identifier):
     assert shown == expected, (shown, expected)
 
 
-def test_recovered_values_are_the_clis(cli):
-    text = cli.summary("simulate", "--scenario", "paper-exp1", "--preset", "spencer1997", "--identifier", "bank")
+@pytest.mark.parametrize("identifier, label", [("bank", "observer bank"), ("bw", "Bouc-Wen bank")])
+def test_recovered_values_are_the_clis(cli, identifier, label):
+    text = cli.summary("simulate", "--scenario", "paper-exp1", "--preset", "spencer1997", "--identifier", identifier)
     m = re.search(r"F_y = (\S+) / (\S+) / (\S+) N and c = (\S+) / (\S+) / (\S+) N s/m .* k = (\S+) N/m, f0 = (\S+) N",
                   text)
     assert m, text
     fy, c, k, f0 = [float(x) for x in m.groups()[:3]], [float(x) for x in m.groups()[3:6]], float(m[7]), float(m[8])
-    row = re.search(r"^\| observer bank \| (.*) \|$", README, flags=re.M)
+    row = re.search(rf"^\| {label} \| (.*) \|$", README, flags=re.M)
     assert row, "no recovered-values row"
     shown = [float(x.replace("−", "-")) for x in re.findall(r"−?[0-9]+(?:\.[0-9]+)?", row.group(1).replace(" / ", " "))]
     # F_y to 0.1 N, c and k to 1 N·s/m or N/m, f0 to 0.01 N, as printed

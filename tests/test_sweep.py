@@ -219,7 +219,8 @@ def test_committed_report_matches_its_results(tmp_path):
     write_report(tmp_path)
     assert (tmp_path / "report.md").read_text() == (d / "report.md").read_text()
     df = sw.read_results(d)
-    assert len(df) == 8 * 8 * 6 and (df["status"] == "ok").all()
+    assert len(df) == 8 * 8 * len(sw.CASES) and (df["status"] == "ok").all()
+    assert list(dict.fromkeys(df["case"])) == list(sw.CASES)
 
 
 def test_console_script():
@@ -253,7 +254,7 @@ def test_cases_have_one_definition():
     spec = importlib.util.spec_from_file_location("building_example", ROOT / "examples" / "building.py")
     ex = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ex)
-    for name in ("CASES", "INVERSE_CASES", "LQR", "SMOOTHING", "case_kwargs"):
+    for name in ("CASES", "INVERSE_CASES", "V_INVERSE_CASES", "LQR", "SMOOTHING", "case_kwargs"):
         assert getattr(ex, name) is getattr(b, name), name
         assert getattr(sw, name) is getattr(b, name), name
     res = json.loads((ROOT / "docs" / "building.json").read_text())
@@ -281,6 +282,13 @@ def test_case_kwargs():
         # the caller's start values win (the warm-start study passes its own)
         assert b.case_kwargs(case, frame, fmu_start_values={"identifier_model": 1})["fmu_start_values"] == {
             "identifier_model": 1}
+    assert list(b.V_INVERSE_CASES) == ["semi-active-bw"] and "semi-active-bw" in b.CASES
+    kw = b.case_kwargs("semi-active-bw", frame, 2.0, fmu_start_values={"lambda": 0.99})
+    c = kw["controller"]
+    assert type(c) is b.VInverseController and c.name == "semi-active-bw" and c.v_max == 2.0
+    assert np.array_equal(c.gain, b.lqr_gain(frame, **b.LQR["semi-active-bank"]))  # the bank case's weights
+    assert kw["fmu_start_values"] == {"identifier_model": 3, "v_max": 2.0, "lambda": 0.99}
+    assert b.case_kwargs("semi-active-bw", frame)["controller"] is not c
     c = b.case_kwargs("clipped-optimal", frame, 2.0)["controller"]
     assert type(c) is b.ClippedOptimalController and c.v_max == 2.0
     assert np.array_equal(c.gain, b.lqr_gain(frame, **b.LQR["clipped-optimal"]))
@@ -299,7 +307,7 @@ def test_run_one_is_run_building_of_the_case(fmu_path):
 
     s = sw.Settings(duration=0.5)
     rec = sw.resolve_records("ELC180")
-    for case in ("semi-active-bank", "clipped-optimal"):
+    for case in ("semi-active-bank", "semi-active-bw", "clipped-optimal"):
         task = sw.build_tasks(rec, [0.2], [case], s, str(fmu_path))[0]
         row = sw.run_one(task)
         assert row["status"] == "ok", row["error"]
@@ -311,7 +319,7 @@ def test_run_one_is_run_building_of_the_case(fmu_path):
         assert [row[f"peak_accel_{i}_mps2"] for i in (1, 2, 3)] == p["acceleration"]
         assert row["peak_damper_force_N"] == p["damper_force"] and row["mean_voltage_V"] == float(np.mean(r["volts"]))
         assert row["identifier_nrmse"] == b.identifier_nrmse(r)
-        assert row["identifier_model"] == (2 if case == "semi-active-bank" else 1)
+        assert row["identifier_model"] == {"semi-active-bank": 2, "semi-active-bw": 3}.get(case, 1)
         assert row["rms_force_tracking_error_N"] == b.tracking_error(r)["rms_F_minus_F_desired_N"]
 
 

@@ -28,6 +28,13 @@ controller's fallback) is the force acting on the structure at t_k, i.e. F at t_
 inputs of t_k are set (as before the inverse model existed); the identifier's F_measured and the
 run's F are the force with the inputs of t_k. The two differ by that one-step velocity lag.
 
+The controller of semi-active-bw (``VInverseController``) asks the FMU for its voltage: it writes
+its desired force into the input F_desired and reads the output v_inverse, which depends directly
+on F_desired, x, xdot and (for its clipped-optimal fallback) F_measured. For it the sequence at t_k
+is: x, xdot set → F read → F_measured = F(t_k) − F_rest set → at a control instant F_desired set,
+v_inverse read, v_k = v_inverse set → fmi2DoStep: its fallback uses the identifier's F_measured
+of t_k, and F_desired reaches nothing but v_inverse.
+
 The command has no extra delay: v_k is decided from the measurements of t_k and is the v the FMU
 holds over [t_k, t_k + h) (the controller holds it over its control period). Control instants
 are identifier sample instants (control period = Ts = 1 ms, a multiple of h, both from t = 0), so
@@ -62,6 +69,12 @@ FLOOR_MASS = 98.3  # kg
 K_DYKE = 1e5 * np.array([[12.0, -6.84, 0.0], [-6.84, 13.7, -6.84], [0.0, -6.84, 6.84]])  # N/m
 C_DYKE = np.array([[175.0, -50.0, 0.0], [-50.0, 100.0, -50.0], [0.0, -50.0, 50.0]])  # N·s/m
 V_MAX = 2.25  # V, the maximum command voltage of Dyke et al. (1996)
+# The Bouc-Wen bank (identifier_model = 3, docs/model.md §8): its θ̂ outputs (physical, the selected
+# model's), start values, default ρ of the models, and the outputs run_building records for it
+BW_THETA = tuple(f"bw_theta_{i}" for i in range(1, 24))
+BW_THETA_START = tuple(f"bw_theta_start_{i}" for i in range(1, 24))
+BW_RHO = (1.5e-5, 2.0e-5, 2.5e-5, 3.0e-5, 3.5e-5, 4.0e-5)  # m/(N·s), FMU bw_rho_1..6 start values
+BW_RECORDED = ("u_hat", "d2F_hat_dv2", "v_inverse", "bw_rho", *BW_THETA)
 TIME_SCALE = 0.2  # the record is played five times faster (1:5 model)
 
 
@@ -344,6 +357,87 @@ class ModelInverseController:
 
 
 @dataclass
+class VInverseController:
+    """Semi-active control with the FMU's own inverse (docs/model.md §8, output ``v_inverse``): the
+    LQR desired force f_d = −G·[u; u̇] is written into the FMU's input ``F_desired`` and the voltage
+    is the FMU's ``v_inverse``, read back at once; nothing else (no inverse, no clipping, no
+    fallback of its own: the FMU's v_inverse is the voltage in [0, v_max] whose steady-voltage map
+    F̂_ss(v) is nearest f_d, or the clipped-optimal rule when the map has no voltage sensitivity,
+    with v_max the FMU's parameter).
+
+    v_inverse depends directly on F_desired, x, xdot and (for its fallback) F_measured, so it is read
+    after all of them are set for this point: ``run_building`` sets x, xdot and the identifier's
+    F_measured before it calls a controller with ``needs_F_measured`` (the order of the calls per
+    point is in its docstring). ``v_max`` is only recorded here (``case_kwargs`` sets the FMU's).
+    ``f_d`` holds the latest desired force; ``used_model`` is None: whether the FMU used its map or
+    the fallback is not an output (``run_building`` derives it afterwards, ``map_has_sensitivity``)."""
+
+    gain: np.ndarray
+    v_max: float = V_MAX
+    name: str = "semi-active-bw"
+    f_d: float = float("nan")
+    used_model: object = None
+    needs_F_measured: bool = True
+    _damper: object = None
+    _set_fd: object = None
+    _get_v: object = None
+
+    def __call__(self, k, t, u, v, damper: DamperFMU, f_now) -> float:
+        if damper is not self._damper:  # bind the two calls once per FMU instance
+            self._damper, self._set_fd, self._get_v = damper, damper.setter("F_desired"), damper.getter("v_inverse")
+        f_d = -float(self.gain @ np.concatenate([u, v]))
+        self.f_d = f_d
+        self._set_fd(f_d)
+        return self._get_v()
+
+
+def steady_map_range(f_hat_v0, df_hat_dv, d2f_hat_dv2, v_max: float = V_MAX):
+    """max − min over v ∈ [0, v_max] of F̂_ss(v) = F_hat_v0 + dF_hat_dv·v + ½·d2F_hat_dv2·v²
+    (elementwise on arrays)."""
+    a, b, c = (np.asarray(q, dtype=float) for q in (f_hat_v0, df_hat_dv, d2f_hat_dv2))
+    f0, f1 = a, a + b * v_max + 0.5 * c * v_max * v_max
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vv = np.where(c != 0, -b / np.where(c != 0, c, 1.0), np.nan)
+    inside = np.isfinite(vv) & (vv > 0) & (vv < v_max)
+    fv = np.where(inside, a + b * vv + 0.5 * c * vv * vv, f0)
+    return np.maximum(np.maximum(f0, f1), fv) - np.minimum(np.minimum(f0, f1), fv)
+
+
+def map_has_sensitivity(f_d, f_hat_v0, df_hat_dv, d2f_hat_dv2, v_max: float = V_MAX, rel: float = 1e-3):
+    """Whether the steady-voltage map moves by more than ``rel``·(|f_d| + |F_hat_v0| + 1 N) over
+    [0, v_max] (docs/model.md §8: else v_inverse is the clipped-optimal fallback)."""
+    return steady_map_range(f_hat_v0, df_hat_dv, d2f_hat_dv2, v_max) > rel * (
+        np.abs(np.asarray(f_d, dtype=float)) + np.abs(np.asarray(f_hat_v0, dtype=float)) + 1.0)
+
+
+def steady_map_inverse(f_d: float, f_hat_v0: float, df_hat_dv: float, d2f_hat_dv2: float, f_fit: float,
+                       v_max: float = V_MAX) -> float:
+    """A reference of the FMU's ``v_inverse`` (docs/model.md §8), for checks only (the
+    semi-active-bw controller reads the FMU's): the v in [0, v_max] minimising |F̂_ss(v) − f_d|
+    (ties: the smaller v; where f_d is reached, the smallest root), or, without voltage
+    sensitivity, v_max if (f_d − f_fit)·f_fit > 0 else 0."""
+    a, b, c = float(f_hat_v0), float(df_hat_dv), float(d2f_hat_dv2)
+    if not map_has_sensitivity(f_d, a, b, c, v_max):
+        return v_max if (f_d - f_fit) * f_fit > 0 else 0.0
+    roots = []
+    cand = [0.0, v_max]
+    if c != 0.0:
+        vv = -b / c
+        if 0.0 < vv < v_max:
+            cand.append(vv)
+        disc = b * b - 2.0 * c * (a - f_d)
+        if disc >= 0.0:
+            q = math.sqrt(disc)
+            roots = [r for r in ((-b - q) / c, (-b + q) / c) if 0.0 <= r <= v_max]
+    elif b != 0.0:
+        roots = [r for r in ((f_d - a) / b,) if 0.0 <= r <= v_max]
+    if roots:  # f_d is reached: the smallest voltage that reaches it
+        return min(roots)
+    err = lambda v: abs(a + b * v + 0.5 * c * v * v - f_d)  # noqa: E731
+    return min(sorted(cand), key=err)
+
+
+@dataclass
 class ClippedOptimalController:
     """Dyke et al. (1996): v = v_max·H((f_d − F)·F), with the measured damper force F."""
 
@@ -361,15 +455,21 @@ class ClippedOptimalController:
 # ---------------------------------------------------------------------------------------------
 # the control cases (the one definition: examples/building.py and mrdamper-sweep use these)
 
-CASES = ("uncontrolled", "passive-off", "passive-on", "semi-active", "semi-active-bank", "clipped-optimal")
-# The FMU's identifier model per model-inverse case (parameter identifier_model).
+CASES = ("uncontrolled", "passive-off", "passive-on", "semi-active", "semi-active-bank", "semi-active-bw",
+         "clipped-optimal")
+# The FMU's identifier model per model-inverse case (parameter identifier_model): the controller-side
+# inverse v = clip((f_d − F_hat_v0)/dF_hat_dv, 0, v_max) (ModelInverseController).
 INVERSE_CASES = {"semi-active": 1, "semi-active-bank": 2}
+# The cases whose voltage is the FMU's own inverse, the output v_inverse (VInverseController), and
+# their identifier model: the Bouc-Wen bank of docs/model.md §8.
+V_INVERSE_CASES = {"semi-active-bw": 3}
 # LQR weights, J = ∫ (q_drift·Σ drift² + q_vel·Σ u̇² + r·f²) dt in SI, tuned per controller (a scan of
 # r over 1e-9..1e-14): the model-based semi-active controller tracks f_d continuously, Dyke's
-# bang-bang rule only switches, so each has its own best r. Both model-inverse cases use the same
+# bang-bang rule only switches, so each has its own best r. The three model-inverse cases use the same
 # desired force.
 LQR = {"semi-active": {"q_drift": 1.0, "q_vel": 0.0, "r": 1e-12},
        "semi-active-bank": {"q_drift": 1.0, "q_vel": 0.0, "r": 1e-12},
+       "semi-active-bw": {"q_drift": 1.0, "q_vel": 0.0, "r": 1e-12},
        "clipped-optimal": {"q_drift": 1.0, "q_vel": 0.0, "r": 1e-11}}
 # The command low-pass filter of the model-inverse cases (time constant, s): none, the voltage set
 # is the clipped inverse itself.
@@ -380,8 +480,9 @@ def case_kwargs(case: str, frame: ShearFrame, v_max: float = V_MAX, smoothing: f
                 fmu_start_values: Mapping | None = None) -> dict:
     """The keyword arguments of ``run_building`` for one of ``CASES``: the controller (a new
     instance: controllers keep state), and for the model-inverse cases the identifier model
-    (``fmu_start_values`` are added to it and win). ``smoothing`` is the model-inverse cases'
-    command filter (``ModelInverseController.smoothing``)."""
+    (``fmu_start_values`` are added to it and win; for the v_inverse cases also the FMU's v_max).
+    ``smoothing`` is the command filter of the controller-side inverse cases
+    (``ModelInverseController.smoothing``; the v_inverse cases have none)."""
     if case == "uncontrolled":
         return {"damper": False}
     if case == "passive-off":
@@ -392,6 +493,11 @@ def case_kwargs(case: str, frame: ShearFrame, v_max: float = V_MAX, smoothing: f
         return {"controller": ModelInverseController(lqr_gain(frame, **LQR[case]), v_max, smoothing=smoothing,
                                                      name=case),
                 "fmu_start_values": {"identifier_model": INVERSE_CASES[case], **(fmu_start_values or {})}}
+    if case in V_INVERSE_CASES:
+        # the FMU's v_inverse ranges over [0, v_max] of its own parameter v_max: set to the case's
+        return {"controller": VInverseController(lqr_gain(frame, **LQR[case]), v_max, name=case),
+                "fmu_start_values": {"identifier_model": V_INVERSE_CASES[case], "v_max": v_max,
+                                     **(fmu_start_values or {})}}
     if case == "clipped-optimal":
         return {"controller": ClippedOptimalController(lqr_gain(frame, **LQR[case]), v_max)}
     raise ValueError(f"unknown case {case!r}: one of {', '.join(CASES)}")
@@ -417,7 +523,14 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
     (the force the structure felt at t_k), volts (the v set at t_k), x, xdot, f_desired (the
     controller's latest desired force, NaN for controllers without one), model_used,
     control_instant, and every FMU output of ``OUTPUTS`` read at t_k after the inputs of t_k were
-    set (``u`` renamed u_filter, the plant's filtered voltage); start_values, identifier_model.
+    set (``u`` renamed u_filter, the plant's filtered voltage); start_values, identifier_model. With
+    the Bouc-Wen bank (identifier_model = 3) also the outputs ``BW_RECORDED`` read with the row
+    (u_hat, d2F_hat_dv2, v_inverse, bw_rho, bw_theta_1..23), bw_selected (the selected model's
+    index, from bw_rho) and bw_selected_final (the Integer output at the end). With a controller
+    that has ``needs_F_measured`` (VInverseController) the identifier's F_measured of t_k is set
+    before the controller is called, and model_used is whether the steady-voltage map had a voltage
+    sensitivity at each control instant (``map_has_sensitivity``: v_inverse from the map, not its
+    fallback).
     """
     gm = ground_motion if ground_motion is not None else el_centro().time_scaled(TIME_SCALE)
     frame = frame or ShearFrame()
@@ -430,6 +543,7 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
     T = np.arange(nsteps + 1) * dt  # = k·dt, as the loop's k * dt
     out = {"time": T}
     fmu_inst = None
+    extra, fm_first = [], False
     if damper:
         sv = _preset(damper_preset) if isinstance(damper_preset, str) else dict(damper_preset)
         sv.update(fmu_start_values or {})
@@ -455,6 +569,20 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
         get_F = fmu_inst.getter("F")
         write_row = fmu_inst.row_writer(rows)
         do_step = fmu_inst.do_step
+        # a controller that reads outputs depending on F_measured (VInverseController: v_inverse's
+        # fallback) gets the identifier's F_measured of this point set before it is called
+        fm_first = tared_identifier and bool(getattr(ctrl, "needs_F_measured", False))
+        if fm_first:
+            set_fm, set_v = fmu_inst.setter("F_measured"), fmu_inst.setter("v")
+        # the Bouc-Wen bank's outputs that OUTPUTS does not hold, read with the row (identifier_model 3;
+        # with another identifier and a v_inverse controller, the steady-voltage map's)
+        im = int(sv.get("identifier_model", 1))
+        needs_map = bool(getattr(ctrl, "needs_F_measured", False))
+        recorded = BW_RECORDED if im == 3 else BW_RECORDED[:3] if needs_map else ()
+        extra = [name for name in recorded if name not in OUTPUTS]
+        if extra:
+            get_extra = fmu_inst.getter(*extra)
+            extra_rows = np.zeros((nsteps + 1, len(extra)))
     read_state, set_force, step = osf.read_state, osf.set_floor1_force, osf.step
     # The calls per point t_k are the sequence of the module docstring, with each input sent only
     # when it changes (fmi2SetReal only stores inputs, so the FMU holds the same inputs at every read
@@ -462,7 +590,9 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
     # command, set at t_(k-1) or, for k = 0, by inputs0; F_measured the previous one), then v and
     # F_measured (x, xdot unchanged; without the tared identifier only v, at control instants). The
     # force at t_k before its inputs are set is the F read right after the step to t_k: nothing
-    # reaches the FMU in between.
+    # reaches the FMU in between. With a controller that needs F_measured (``fm_first``): x, xdot;
+    # F read; F_measured set; at control instants the controller (F_desired set, v_inverse read),
+    # then v.
     try:
         with Progress(nsteps, label, enabled=progress) as bar:
             f_next = 0.0
@@ -479,20 +609,26 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
                     set_motion(st[0], st[n])
                     # the identifier's load cell at t_k: the force with the motion of t_k, from rest
                     f_meas = get_F() - f_rest
+                    if fm_first:
+                        set_fm(f_meas)
                     # a digital controller: evaluated every control_period, held in between
                     if k % ctrl_every == 0:
                         i = k // ctrl_every
                         volts_inst[i] = ctrl(k, T[k], np.array(st[:n]), np.array(st[n:2 * n]), fmu_inst, f_now)
                         volt = volts_inst[i]
                         fd_inst[i] = getattr(ctrl, "f_d", np.nan)
-                        used_inst[i] = getattr(ctrl, "used_model", False)
-                        if tared_identifier:
+                        used_inst[i] = bool(getattr(ctrl, "used_model", False))
+                        if fm_first:
+                            set_v(volt)
+                        elif tared_identifier:
                             set_command(volt, f_meas)
                         else:
                             set_command(volt)
-                    elif tared_identifier:
+                    elif tared_identifier and not fm_first:
                         set_command(volt, f_meas)
                     write_row(k)
+                    if extra:
+                        extra_rows[k] = get_extra()
                     f_applied[k] = f_next
                 if k == nsteps:
                     break
@@ -504,6 +640,8 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
                 step()
                 if (k & 511) == 0:
                     bar.update(k)
+        if damper and im == 3:
+            bw_selected_final = int(fmu_inst.get("bw_selected"))
     finally:
         osf.close()
         if fmu_inst is not None:
@@ -528,7 +666,24 @@ def run_building(ground_motion: GroundMotion | None = None, *, dt: float = 2.5e-
         out["model_used"] = used_inst[held]
         out["control_instant"] = control_instant
         out["start_values"] = dict(sv)
-        out["identifier_model"] = int(sv.get("identifier_model", 1))
+        out["identifier_model"] = im
+        for j, name in enumerate(extra):
+            out[name] = extra_rows[:, j]
+        if im == 3:
+            # the selected model's index from its ρ (bw_selected is an Integer output; the final
+            # value read from the FMU checks this)
+            rho = np.array([float(sv.get(f"bw_rho_{m}", BW_RHO[m - 1])) for m in range(1, len(BW_RHO) + 1)])
+            sel = np.argmin(np.abs(out["bw_rho"][:, None] - rho[None, :]), axis=1) + 1
+            exact = out["bw_rho"] == rho[sel - 1]
+            out["bw_selected"] = np.where(exact, sel, 0)
+            out["bw_selected_final"] = bw_selected_final
+        if needs_map:
+            # whether v_inverse came from the steady-voltage map or the fallback (docs/model.md §8),
+            # from the map's coefficients read at each control instant
+            ci = np.arange(0, nsteps + 1, ctrl_every)
+            used_inst = map_has_sensitivity(fd_inst, out["F_hat_v0"][ci], out["dF_hat_dv"][ci],
+                                            out["d2F_hat_dv2"][ci], float(sv.get("v_max", V_MAX)))
+            out["model_used"] = used_inst[held]
     return out
 
 
@@ -546,11 +701,13 @@ def identifier_nrmse(run: Mapping, t_from: float = 0.0) -> float:
 def warm_start_values(run: Mapping) -> dict:
     """Start values that start an identifier from the θ̂ a previous run ended with (physical
     units): ``theta1..4_start`` for the paper's model, ``bank_theta_start_1..20`` for the bank,
+    ``bw_theta_start_1..23`` (the selected model's θ̂, for every model) for the Bouc-Wen bank,
     with ``identifier_model`` of that run; identification stays on (online adaptation from there)."""
     from .run import BANK_THETA_START, THETA_START
 
     im = int(run.get("identifier_model", run.get("start_values", {}).get("identifier_model", 1)))
-    names, src = (BANK_THETA_START, [f"bank_theta_{i}" for i in range(1, 21)]) if im == 2 else (THETA_START, THETA)
+    names, src = {2: (BANK_THETA_START, [f"bank_theta_{i}" for i in range(1, 21)]),
+                  3: (BW_THETA_START, BW_THETA)}.get(im, (THETA_START, THETA))
     sv = {n: float(np.asarray(run[k])[-1]) for n, k in zip(names, src)}
     sv["identifier_model"] = im
     return sv
@@ -563,8 +720,9 @@ def identify_damper(x, xdot, v, *, dt: float = 2.5e-4, damper_preset: str | Mapp
     excited), with the load cell of ``run_building``: at each communication point i the inputs x_i,
     xdot_i, v_i are set, the identifier is fed F_measured = F(t_i) − F_rest (identifier_source = 2,
     the force with the inputs of t_i, from rest), then fmi2DoStep(t_i, dt). Returns the FMU outputs
-    per point (``u`` renamed u_filter), time, x, xdot, volts, F (relative to rest), start_values,
-    identifier_model; ``warm_start_values`` of it starts a later run from its final θ̂."""
+    per point (``u`` renamed u_filter; for the Bouc-Wen bank also ``BW_RECORDED``), time, x, xdot,
+    volts, F (relative to rest), start_values, identifier_model; ``warm_start_values`` of it starts a
+    later run from its final θ̂."""
     x, xdot, v = (np.asarray(a, dtype=float) for a in (x, xdot, v))
     if not x.ndim == xdot.ndim == v.ndim == 1 or not len(x) == len(xdot) == len(v):
         raise ValueError(f"x, xdot and v must be 1-D of one length (got {x.shape}, {xdot.shape}, {v.shape})")
@@ -574,22 +732,29 @@ def identify_damper(x, xdot, v, *, dt: float = 2.5e-4, damper_preset: str | Mapp
     sv["identifier_source"] = 2
     n = len(x)
     rows = np.zeros((n, len(OUTPUTS)))
+    im = int(sv.get("identifier_model", 1))
+    extra = [name for name in BW_RECORDED if name not in OUTPUTS] if im == 3 else []
+    extra_rows = np.zeros((n, len(extra)))
     d = DamperFMU(fmu, sv, name=label, start_time=0.0, inputs0=(0.0, 0.0, 0.0, 0.0))
     try:
         # per point: x, xdot, v set, F read, then F_measured set (x, xdot, v unchanged: not sent again)
         set_motion, set_fm = d.setter("x", "xdot", "v"), d.setter("F_measured")
         get_F, write_row, do_step = d.getter("F"), d.row_writer(rows), d.do_step
+        get_extra = d.getter(*extra) if extra else None
         for i, (xi, xdi, vi) in enumerate(zip(x.tolist(), xdot.tolist(), v.tolist())):
             set_motion(xi, xdi, vi)
             set_fm(get_F() - f_rest)
             write_row(i)
+            if extra:
+                extra_rows[i] = get_extra()
             if i + 1 < n:
                 do_step(dt, i * dt)
     finally:
         d.close()
     out = {name if name != "u" else "u_filter": rows[:, j] for j, name in enumerate(OUTPUTS)}
+    out.update({name: extra_rows[:, j] for j, name in enumerate(extra)})
     out.update(time=np.arange(n) * dt, x=x, xdot=xdot, volts=v, F=rows[:, 0] - f_rest, F_rest=f_rest,
-               start_values=dict(sv), identifier_model=int(sv.get("identifier_model", 1)))
+               start_values=dict(sv), identifier_model=im)
     return out
 
 
@@ -671,11 +836,14 @@ def identified_sliding(run: Mapping, v) -> dict:
     """The steady-sliding values (yield force F_y, post-yield damping c) of the model the FMU's
     identifier holds at each point of the run, evaluated at the fixed voltage ``v`` (the FMU's
     outputs yield_force, post_yield_damping are the same at the latest sample's voltage): for the
-    bank (identifier_model 2) docs/model.md §7 from bank_theta_1..20, for the paper's model the Eq. 6
+    bank (identifier_model 2) docs/model.md §7 from bank_theta_1..20, for the Bouc-Wen bank
+    (identifier_model 3) §8 from bw_theta_1..23 (``bw_recovered``), for the paper's model the Eq. 6
     limits from theta1..4 (``run.bank_recovered``, ``run.paper_recovered``)."""
     from .run import BANK_RATES, KAPPA_MIN, SIGMA1_MIN, SIGMA2, bank_recovered, paper_recovered
 
     sv = run.get("start_values", {})
+    if run.get("identifier_model", 1) == 3:
+        return bw_recovered(np.column_stack([run[n] for n in BW_THETA]), v)
     if run.get("identifier_model", 1) == 2:
         th = np.column_stack([run[f"bank_theta_{i}"] for i in range(1, 21)])
         rates = [float(sv.get(f"bank_rate_{j}", BANK_RATES[j - 1])) for j in range(1, 5)]
@@ -683,6 +851,18 @@ def identified_sliding(run: Mapping, v) -> dict:
     th = np.column_stack([run[n] for n in THETA])
     return paper_recovered(th, v, float(sv.get("sigma2", SIGMA2)), float(sv.get("sigma1_min", SIGMA1_MIN)),
                            float(sv.get("kappa_min", KAPPA_MIN)))
+
+
+def bw_recovered(theta, v) -> dict:
+    """The Bouc-Wen bank's recovered quantities (docs/model.md §8) from θ̂ (…, 23, the order of
+    bw_theta_1..23) at voltage v: F_y(v) = Σ_j (θ_j,1 + θ_j,û·v + θ_j,û²·v²),
+    c(v) = θ_ẋ + θ_ẋû·v + θ_ẋû²·v², k = θ_x, f0 = θ_1."""
+    th = np.asarray(theta, dtype=float)
+    v = np.asarray(v, dtype=float)
+    w = th[..., :18].reshape(th.shape[:-1] + (6, 3)).sum(axis=-2)
+    return {"yield_force": w[..., 0] + w[..., 1] * v + w[..., 2] * v * v,
+            "post_yield_damping": th[..., 18] + th[..., 19] * v + th[..., 20] * v * v,
+            "stiffness": th[..., 21], "force_offset": th[..., 22]}
 
 
 def peaks(run: Mapping) -> dict:

@@ -12,7 +12,8 @@ from .plots import _plt
 
 
 CASE_COLORS = {"uncontrolled": "0.55", "passive-off": "tab:blue", "passive-on": "tab:orange",
-               "semi-active": "tab:green", "semi-active-bank": "tab:red", "clipped-optimal": "tab:purple"}
+               "semi-active": "tab:green", "semi-active-bank": "tab:red", "semi-active-bw": "tab:brown",
+               "clipped-optimal": "tab:purple"}
 
 
 def fig_building_peaks(peaks: Mapping[str, Mapping]):
@@ -83,7 +84,7 @@ def fig_building_histories(runs: Mapping[str, Mapping], zoom=VOLTAGE_ZOOM):
 
 def fig_building_identified(runs: Mapping[str, Mapping], v_max: float, plant: Mapping | None = None):
     """What the FMU's online identifiers recovered during the earthquake, one column per run (the
-    model-inverse cases: the paper's identifier and the observer bank). Top: the identified model's
+    model-inverse cases: the paper's identifier, the observer bank and the Bouc-Wen bank). Top: the identified model's
     steady-sliding yield force F_y and post-yield damping c over time (the quantities of the outputs
     yield_force and post_yield_damping, evaluated from the current θ̂ at 0 V and at v_max, since the
     outputs themselves follow the command voltage; the output itself is the faint trace), with the
@@ -99,11 +100,13 @@ def fig_building_identified(runs: Mapping[str, Mapping], v_max: float, plant: Ma
     for col, case in enumerate(names):
         r = runs[case]
         t = r["time"]
-        ident = "observer bank (docs/model.md §7)" if r.get("identifier_model", 1) == 2 else "paper's LuGre identifier (Eq. 6)"
+        ident = {2: "observer bank (docs/model.md §7)", 3: "Bouc-Wen bank (docs/model.md §8)"}.get(
+            r.get("identifier_model", 1), "paper's LuGre identifier (Eq. 6)")
         s0, s1 = identified_sliding(r, 0.0), identified_sliding(r, v_max)
         for row, (key, label) in enumerate(quantities):
             a = axes[row, col]
-            a.plot(t, r[key], color="0.6", lw=0.4, alpha=0.5, label="output at the command voltage")
+            a.plot(t, r[key], color="0.6", lw=0.4, alpha=0.5,
+                   label="output (at the latest sample's " + ("û)" if r.get("identifier_model", 1) == 3 else "v)"))
             a.plot(t, s0[key], color="tab:blue", lw=1.1, label="identified, 0 V")
             a.plot(t, s1[key], color="tab:red", lw=1.1, label=f"identified, {v_max:g} V")
             if plant is not None:

@@ -2,12 +2,14 @@
 
 ``DamperFMU`` wraps one fmpy ``FMU2Slave`` instance with the calls a co-simulation master needs
 (set inputs, ``fmi2DoStep``, read outputs). fmpy instantiates, initializes and terminates the FMU;
-the per-step calls (``fmi2SetReal``, ``fmi2GetReal``, ``fmi2DoStep``, ``fmi2SetRealInputDerivatives``)
-go to the FMU's functions through ctypes directly, on pre-built buffers and cached value references,
+the per-step calls (``fmi2SetReal``, ``fmi2GetReal``, ``fmi2GetInteger``, ``fmi2DoStep``,
+``fmi2SetRealInputDerivatives``) go to the FMU's functions through ctypes directly, on pre-built buffers and cached value references,
 without fmpy's wrappers (in about half the time of a call through them). Every status they return
 is checked; anything but fmi2OK or fmi2Warning raises ``FMIError`` with the FMU's logged message.
-``setter``, ``getter`` and ``row_writer`` are the fastest form (one bound function per call site).
-Variable names are those of docs/interface.md.
+``setter``, ``getter``, ``integer_getter`` and ``row_writer`` are the fastest form (one bound
+function per call site). Variable names are those of docs/interface.md: ``OUTPUTS`` are the Real
+outputs of identifier models 1 and 2 (and the plant), ``BW_OUTPUTS`` those of the Bouc-Wen bank
+(identifier_model = 3, docs/model.md §8) and the general inverse, with the Integer ``bw_selected``.
 """
 
 from __future__ import annotations
@@ -23,7 +25,10 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-INPUTS = ("x", "xdot", "v", "F_measured")
+# The inputs, in the CLI's column order; F_desired (docs/model.md §8) only feeds v_inverse.
+INPUTS = ("x", "xdot", "v", "F_measured", "F_desired")
+# The Real outputs of the paper's identifier and the observer bank (one fmi2GetReal: the rows of
+# ``outputs_array``, ``outputs_into``, ``row_writer``); the Bouc-Wen bank's are BW_OUTPUTS.
 OUTPUTS = (
     "F", "F_hat", "F_error", "theta1", "theta2", "theta3", "theta4",
     "sigma0", "sigma1", "a0", "a1", "z_hat", "z", "y", "u",
@@ -32,8 +37,15 @@ OUTPUTS = (
 )
 BANK_THETA = tuple(f"bank_theta_{i}" for i in range(1, 21))
 THETA = ("theta1", "theta2", "theta3", "theta4")
+# The Bouc-Wen bank (identifier_model = 3, docs/model.md §8) and the general inverse, in the
+# CLI's column order: θ̂ of the reported model m*, its ρ, m* itself (an Integer output), û, the
+# second derivative of the steady-voltage map and its inverse.
+BW_THETA = tuple(f"bw_theta_{i}" for i in range(1, 24))
+BW_OUTPUTS = (*BW_THETA, "bw_rho", "bw_selected", "u_hat", "d2F_hat_dv2", "v_inverse")
+INTEGER_OUTPUTS = ("bw_selected",)
+BW_REAL_OUTPUTS = tuple(n for n in BW_OUTPUTS if n not in INTEGER_OUTPUTS)
 # The reference CLI's CSV header (time, the inputs, the outputs).
-CSV_HEADER = ("time",) + INPUTS + OUTPUTS
+CSV_HEADER = ("time",) + INPUTS + OUTPUTS + BW_OUTPUTS
 
 FMU_FILENAME = "MRDamper.fmu"
 
@@ -143,7 +155,8 @@ class DamperFMU:
     ...     d.output("F")
 
     ``start_values`` sets parameters (by interface name) before initialization; ``inputs0``
-    (x, xdot, v, F_measured) are set during initialization (y(0) = x(0)). ``time`` is the current
+    (x, xdot, v, F_measured[, F_desired], a sequence or a mapping by name) are set during
+    initialization (y(0) = x(0)). ``time`` is the current
     communication point; ``do_step(h)`` advances it by h.
     """
 
@@ -191,14 +204,22 @@ class DamperFMU:
         self._raw_get_real = self._bind(dll, "fmi2GetReal")
         self._raw_do_step = self._bind(dll, "fmi2DoStep")
         self._raw_set_der = self._bind(dll, "fmi2SetRealInputDerivatives")
+        self._raw_get_integer = self._bind(dll, "fmi2GetInteger")
         self._cc = c_void_p(self._c)
         self._sizes = [c_size_t(i) for i in range(len(OUTPUTS) + 1)]
         self._t_c, self._h_c, self._true = c_double(), c_double(), c_int(1)
         self._vr_cache: dict[str, int] = {}
 
         vr = self.value_reference
-        self._in_vr = (fmi2ValueReference * 4)(*[vr(n) for n in INPUTS])
-        self._in_val = (fmi2Real * 4)()
+        # x, xdot, v, F_measured[, F_desired] (an FMU before docs/model.md §8 has no F_desired)
+        self._has_f_desired = "F_desired" in self.variables
+        names_in = INPUTS if self._has_f_desired else INPUTS[:4]
+        self._in_vr = (fmi2ValueReference * len(names_in))(*[vr(n) for n in names_in])
+        self._in_val = (fmi2Real * len(names_in))()
+        # x, xdot, v, F_desired: F_desired set without F_measured
+        self._in_vr_fd = (fmi2ValueReference * 4)(*[vr(n) for n in (*INPUTS[:3], names_in[-1])])
+        self._int_vr = (fmi2ValueReference * 1)()
+        self._int_val = (fmi2Integer * 1)()
         self._out_vr = (fmi2ValueReference * len(OUTPUTS))(*[vr(n) for n in OUTPUTS])
         self._out_val = (fmi2Real * len(OUTPUTS))()
         self._out_np = np.frombuffer(self._out_val, dtype=np.float64)  # a view of _out_val
@@ -319,8 +340,11 @@ class DamperFMU:
             raise TypeError(f"{name} is a {var.type} variable, not a Real")
         return self._cached_vr(name)
 
-    def set_inputs(self, x: float, xdot: float, v: float = 0.0, F_measured: float | None = None):
-        """Sets x, xdot, v (and F_measured if given) for the current communication point."""
+    def set_inputs(self, x: float, xdot: float, v: float = 0.0, F_measured: float | None = None,
+                   F_desired: float | None = None):
+        """Sets x, xdot, v (and F_measured, F_desired if given) for the current communication
+        point, with one fmi2SetReal. F_desired (the force a controller wants) only changes the
+        output v_inverse (docs/model.md §8)."""
         if self._closed:
             raise self._closed_error()
         iv = self._in_val
@@ -328,10 +352,22 @@ class DamperFMU:
         iv[1] = xdot
         iv[2] = v
         n = 3
-        if F_measured is not None:
+        vrs = self._in_vr
+        if F_desired is not None:
+            if not self._has_f_desired:
+                raise KeyError(f"'F_desired' is not a variable of {self.path.name}")
+            if F_measured is not None:
+                iv[3] = F_measured
+                iv[4] = F_desired
+                n = 5
+            else:
+                iv[3] = F_desired
+                vrs = self._in_vr_fd
+                n = 4
+        elif F_measured is not None:
             iv[3] = F_measured
             n = 4
-        status = self._raw_set_real(self._cc, self._in_vr, self._sizes[n], iv)
+        status = self._raw_set_real(self._cc, vrs, self._sizes[n], iv)
         if status > 1 or status < 0:
             raise self._refused("fmi2SetReal", status)
 
@@ -388,6 +424,48 @@ class DamperFMU:
         if status > 1 or status < 0:
             raise self._refused("fmi2GetReal", status)
         return self._one_val[0]
+
+    def integer(self, name: str) -> int:
+        """One Integer variable, e.g. ``bw_selected`` (one direct fmi2GetInteger)."""
+        if self._closed:
+            raise self._closed_error()
+        var = self.variables.get(name)
+        if var is None:
+            raise KeyError(f"{name!r} is not a variable of {self.path.name}")
+        if var.type != "Integer":
+            raise TypeError(f"{name} is a {var.type} variable, not an Integer")
+        self._int_vr[0] = self._cached_vr(name)
+        status = self._raw_get_integer(self._cc, self._int_vr, self._sizes[1], self._int_val)
+        if status > 1 or status < 0:
+            raise self._refused("fmi2GetInteger", status)
+        return int(self._int_val[0])
+
+    def integer_getter(self, *names: str):
+        """Like ``getter`` for Integer variables (``bw_selected``): a function of no arguments
+        returning the int (one name) or a tuple of ints, one fmi2GetInteger per call."""
+        if not names:
+            raise ValueError("integer_getter() needs at least one variable name")
+        for x in names:
+            var = self.variables.get(x)
+            if var is None:
+                raise KeyError(f"{x!r} is not a variable of {self.path.name}")
+            if var.type != "Integer":
+                raise TypeError(f"{x} is a {var.type} variable, not an Integer")
+        n = len(names)
+        vr = (c_uint * n)(*[self._cached_vr(x) for x in names])
+        val = (c_int * n)()
+        raw, cc, cn, refused = self._raw_get_integer, self._cc, c_size_t(n), self._refused
+
+        def get():
+            if self._closed:
+                raise self._closed_error()
+            status = raw(cc, vr, cn, val)
+            if status > 1 or status < 0:
+                raise refused("fmi2GetInteger", status)
+            return val[0] if n == 1 else tuple(val)
+
+        get.__qualname__ = f"DamperFMU.integer_getter{names}"
+        return get
 
     def getter(self, *names: str):
         """A function of no arguments that reads the Real variables ``names`` with one fmi2GetReal
@@ -454,18 +532,26 @@ class DamperFMU:
         set_.__qualname__ = f"DamperFMU.setter{names}"
         return set_
 
-    def row_writer(self, rows: np.ndarray):
-        """A function ``write(k)`` that reads all outputs (order ``OUTPUTS``) with one fmi2GetReal
-        straight into ``rows[k]``; ``rows`` must be a writeable C-contiguous float64 array of shape
-        (n, len(OUTPUTS)) (the function holds a reference to it)."""
-        m = len(OUTPUTS)
+    def row_writer(self, rows: np.ndarray, names: Sequence[str] | None = None):
+        """A function ``write(k)`` that reads all outputs (order ``OUTPUTS``; or the Real
+        variables ``names``, e.g. ``OUTPUTS + BW_REAL_OUTPUTS``) with one fmi2GetReal straight
+        into ``rows[k]``; ``rows`` must be a writeable C-contiguous float64 array of shape
+        (n, len(OUTPUTS)) (or (n, len(names))); the function holds a reference to it."""
+        if names is None:
+            m, vr = len(OUTPUTS), self._out_vr
+        else:
+            names = tuple(names)
+            if not names:
+                raise ValueError("row_writer() needs at least one variable name")
+            m = len(names)
+            vr = (c_uint * m)(*[self._real_vr(x) for x in names])
         if not (isinstance(rows, np.ndarray) and rows.dtype == np.float64 and rows.ndim == 2
                 and rows.shape[1] == m and rows.flags.c_contiguous and rows.flags.writeable):
             raise ValueError(f"rows must be a writeable C-contiguous float64 array of shape (n, {m})")
         nrows = rows.shape[0]
         base = rows.ctypes.data
         stride = rows.strides[0]
-        raw, cc, vr, cm, refused = self._raw_get_real, self._cc, self._out_vr, c_size_t(m), self._refused
+        raw, cc, cm, refused = self._raw_get_real, self._cc, c_size_t(m), self._refused
         dest = c_void_p()
 
         def write(k: int):

@@ -1,13 +1,14 @@
 """Figures of the paper reproduction (Alvarez & Jiménez 2002, Figs. 2-6), with the paper's LuGre
-identifier and the observer bank of docs/model.md §7 side by side; those of the building co-simulation
-are in ``building_plots``. Each function returns a matplotlib Figure; ``save(fig, path)`` writes a
+identifier, the observer bank of docs/model.md §7 and the Bouc-Wen bank of docs/model.md §8 side by
+side; those of the building co-simulation are in ``building_plots``. Each function returns a matplotlib Figure; ``save(fig, path)`` writes a
 PNG (without a timestamp or version: the same data give the same bytes).
 
 Plant force = the force the identifier fitted (F_hat + F_error of each sample); identified force =
 the a-priori prediction F_hat of the same sample (see ``run.sample_aligned``).
 
 The functions that compare identifiers take either one run (a result dict: the paper's
-identifier, as before) or a mapping {"paper": result, "bank": result} (either key optional).
+identifier, as before) or a mapping {"paper": result, "bank": result, "bw": result} (any key
+optional).
 """
 
 from __future__ import annotations
@@ -18,9 +19,11 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .run import (BROADBAND_NRMSE_WINDOW, EXP1_NRMSE_WINDOW, EXP1_OMEGA, EXP2_SEGMENT,
-                  EXP2_VOLTAGES, bank_recovered, final_bank_theta, final_theta, nrmse_broadband,
-                  nrmse_exp1, nrmse_exp2, paper_recovered, plant_sliding, sample_aligned)
+from .run import (BROADBAND_NRMSE_WINDOW, BW_RHOS, EXP1_NRMSE_WINDOW, EXP1_OMEGA, EXP2_SEGMENT,
+                  EXP2_VOLTAGES, bank_recovered, bw_recovered, final_bank_theta, final_bw_theta,
+                  final_theta, nrmse_broadband, nrmse_exp1, nrmse_exp2, paper_recovered,
+                  plant_sliding, sample_aligned)
+from .presets import preset as _preset
 
 PLANT = dict(color="black", lw=1.1, label="plant (Bouc-Wen)")
 IDENT = dict(color="tab:red", lw=1.0, ls="--", label="identified (LuGre)")
@@ -30,8 +33,10 @@ VOLT_COLORS = ("tab:blue", "tab:orange", "tab:green")
 MODEL = {
     "paper": dict(color="tab:red", ls="--", label="paper identifier (LuGre, Eq. 6)"),
     "bank": dict(color="tab:blue", ls="-.", label="observer bank (docs/model.md §7)"),
+    "bw": dict(color="tab:green", ls=(0, (1, 1)), label="Bouc-Wen bank (docs/model.md §8)"),
 }
-SHORT = {"paper": "paper", "bank": "bank"}
+SHORT = {"paper": "paper", "bank": "bank", "bw": "bw"}
+NAME = {"paper": "paper identifier", "bank": "observer bank", "bw": "Bouc-Wen bank"}
 RECOVERED_VOLTAGES = (0.0, 1.0, 2.25)
 
 
@@ -225,20 +230,52 @@ def fig_exp1_bank_recovered(exp1_bank: Mapping, preset: str, rates=None):
     what they say about the damper over time (docs/model.md §7): the yield force F_y(v) and the
     post-yield damping c(v) at 0, 1 and 2.25 V, the stiffness k and the force offset f0, each
     against the plant's high-velocity sliding values (dotted)."""
+    return fig_exp1_recovered(exp1_bank, preset, "bank", rates)
+
+
+def fig_exp1_bw_recovered(exp1_bw: Mapping, preset: str):
+    """Fig. 3 for the Bouc-Wen bank (docs/model.md §8): F_y(v), c(v) at 0, 1, 2.25 V, k and f0 of the
+    reported model over time against the plant's sliding values, and the reported model's ρ
+    against the plant's 1/c1(v)."""
+    return fig_exp1_recovered(exp1_bw, preset, "bw")
+
+
+def fig_exp1_recovered(exp1: Mapping, preset: str, identifier: str = "bank", rates=None):
+    """Fig. 3 for the banks (``identifier`` "bank" or "bw"): what their θ̂ say about the damper over
+    time. For "bw" a third row shows ρ of the reported model (bw_rho) over time."""
     plt = _plt()
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    t = np.asarray(exp1_bank["time"])
-    th = np.stack([np.asarray(exp1_bank[f"bank_theta_{i}"]) for i in range(1, 21)], axis=-1)
-    kw = {} if rates is None else {"rates": rates}
+    t = np.asarray(exp1["time"])
+    if identifier == "bw":
+        th = np.stack([np.asarray(exp1[f"bw_theta_{i}"]) for i in range(1, 24)], axis=-1)
+
+        def rec(v):
+            return bw_recovered(th, v)
+        name = "Bouc-Wen bank"
+    else:
+        th = np.stack([np.asarray(exp1[f"bank_theta_{i}"]) for i in range(1, 21)], axis=-1)
+        kw = {} if rates is None else {"rates": rates}
+
+        def rec(v):
+            return bank_recovered(th, v, **kw)
+        name = "observer bank"
     ref = plant_sliding(preset, np.asarray(RECOVERED_VOLTAGES))
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.2), sharex=True, layout="constrained")
+    rows = 3 if identifier == "bw" else 2
+    fig = plt.figure(figsize=(10, 6.2 if rows == 2 else 8.4), layout="constrained")
+    gs = fig.add_gridspec(rows, 2, height_ratios=[1.0, 1.0] + ([0.8] if rows == 3 else []))
+    axes = np.empty((2, 2), dtype=object)
+    axes[0, 0] = fig.add_subplot(gs[0, 0])
+    for i, j in ((0, 1), (1, 0), (1, 1)):
+        axes[i, j] = fig.add_subplot(gs[i, j], sharex=axes[0, 0])
+    for a in (axes[0, 0], axes[0, 1], *((axes[1, 0], axes[1, 1]) if rows == 3 else ())):
+        a.tick_params(labelbottom=False)
     for a, key, unit, title in ((axes[0, 0], "yield_force", "N", "yield force F_y(v)"),
                                 (axes[0, 1], "post_yield_damping", "N·s/m", "post-yield damping c(v)")):
         curves, finals = [], []
         for v, c, r in zip(RECOVERED_VOLTAGES, VOLT_COLORS, ref[key]):
-            y = bank_recovered(th, v, **kw)[key]
+            y = rec(v)[key]
             a.plot(t, y, color=c, lw=1.1)
             a.axhline(r, color=c, ls=":", lw=1.3)
             curves += [y, r]
@@ -251,7 +288,7 @@ def fig_exp1_bank_recovered(exp1_bank: Mapping, preset: str, rates=None):
     for a, key, unit, title, refs in (
             (axes[1, 0], "stiffness", "N/m", "stiffness k = θ_x", ref["stiffness"]),
             (axes[1, 1], "force_offset", "N", "force offset f0 = θ_1", ref["force_offset"][:1])):
-        y = bank_recovered(th, 0.0, **kw)[key]
+        y = rec(0.0)[key]
         a.plot(t, y, color="tab:purple", lw=1.0)
         if len(refs) > 1:
             a.axhspan(float(np.min(refs)), float(np.max(refs)), color="black", alpha=0.12)
@@ -264,12 +301,29 @@ def fig_exp1_bank_recovered(exp1_bank: Mapping, preset: str, rates=None):
         a.set_ylabel(f"{key.replace('_', ' ')} [{unit}]")
         a.set_xlabel("time [s]")
     axes[0, 0].set_xlim(0, float(t[-1]))
+    if rows == 3:
+        for a in axes[1]:
+            a.set_xlabel("")
+        a = fig.add_subplot(gs[2, :], sharex=axes[0, 0])
+        p = _preset(preset)
+        c1 = p["c1a"] + p["c1b"] * np.asarray(RECOVERED_VOLTAGES)
+        rho = np.asarray(exp1["bw_rho"], dtype=float)
+        a.step(t[1:], 1e5 * rho[1:], where="post", color="tab:green", lw=1.2)
+        a.axhspan(1e5 / float(np.max(c1)), 1e5 / float(np.min(c1)), color="black", alpha=0.12)
+        for r in BW_RHOS:
+            a.axhline(1e5 * r, color="gray", lw=0.5, ls=":")
+        a.set_ylim(1e5 * min(BW_RHOS) - 0.3, 1e5 * max(BW_RHOS) + 0.3)
+        a.set_ylabel("ρ [1e-5 m/(N·s)]")
+        a.set_xlabel("time [s]")
+        a.set_title(f"ρ of the reported model (the models' ρ dotted; final {1e5 * rho[-1]:.2g}e-5) against the "
+                    f"plant's 1/c1(v) = {1e5 / float(np.max(c1)):.3g}-{1e5 / float(np.min(c1)):.3g}e-5 over 0-2.25 V "
+                    "(band)", fontsize=9)
     handles = [Line2D([], [], color=c, lw=1.5, label=f"{v:g} V") for v, c in zip(RECOVERED_VOLTAGES, VOLT_COLORS)]
-    handles += [Line2D([], [], color="gray", lw=1.1, label="observer bank (solid)"),
+    handles += [Line2D([], [], color="gray", lw=1.1, label=f"{name} (solid)"),
                 Line2D([], [], color="gray", lw=1.3, ls=":", label="plant sliding value (dotted)"),
-                Patch(color="black", alpha=0.12, label="plant k over 0-2.25 V")]
+                Patch(color="black", alpha=0.12, label="plant over 0-2.25 V (band)")]
     fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), frameon=False)
-    fig.suptitle(f"Experiment 1, preset {preset}: the observer bank's recovered quantities over time "
+    fig.suptitle(f"Experiment 1, preset {preset}: the {name}'s recovered quantities over time "
                  "(y-axes fit t ≥ 2 s); exp. 1 only reaches 1 V: the 2.25 V values are an extrapolation",
                  fontsize=10)
     return fig
@@ -376,10 +430,12 @@ def fig_recovered(runs: Mapping[str, Mapping], voltages=None):
             if "exp1" in r:
                 curves[(ident, "exp1")] = (_recovered_curve(ident, r["exp1"], v),
                                            _style(ident, lw=1.5))
-        if "bank" in per and "broadband" in per["bank"]:
-            curves[("bank", "broadband")] = (
-                _recovered_curve("bank", per["bank"]["broadband"], v),
-                _style("bank", lw=1.2, ls=":", label="observer bank, identified on the broadband scenario"))
+        for ident, what in (("bank", "observer bank"), ("bw", "Bouc-Wen bank")):
+            if ident in per and "broadband" in per[ident]:
+                curves[(ident, "broadband")] = (
+                    _recovered_curve(ident, per[ident]["broadband"], v),
+                    _style(ident, lw=1.0, ls=(0, (6, 2)) if ident == "bw" else ":",
+                           label=f"{what}, identified on the broadband scenario"))
         for col, (key, unit, title) in enumerate((("yield_force", "N", "yield force F_y(v)"),
                                                   ("post_yield_damping", "N·s/m", "post-yield damping c(v)"))):
             a = axes[row, col]
@@ -404,6 +460,8 @@ def fig_recovered(runs: Mapping[str, Mapping], voltages=None):
 
 
 def _recovered_curve(ident: str, result: Mapping, v):
+    if ident == "bw":
+        return bw_recovered(final_bw_theta(result), v)
     if ident == "bank":
         return bank_recovered(final_bank_theta(result), v)
     return paper_recovered(final_theta(result), v)
@@ -473,7 +531,7 @@ def fig_broadband(runs: Mapping[str, Mapping], zoom=(18.5, 20.0), block: float =
 
 def fig_overview(runs: Mapping[str, object]):
     """One compact figure for the README, per preset: the end of experiment 1, the F–ẋ loops of
-    experiment 2 for each identifier, and the NRMSE of every experiment for both.
+    experiment 2 for each identifier, and the NRMSE of every experiment for each.
 
     ``runs`` = {preset: {identifier: {"exp1": result, "exp2": result, "broadband": result}}};
     the older {preset: (exp1, exp2)} (the paper's identifier only) is accepted too."""
@@ -515,8 +573,7 @@ def fig_overview(runs: Mapping[str, object]):
                         for v, c, e in zip(EXP2_VOLTAGES, VOLT_COLORS, errs)]
             a.legend(handles=handles, loc="lower right", fontsize=7)
             a.set_xlabel("velocity ẋ [cm/s]")
-            a.set_title(f"{preset}: exp. 2, F vs ẋ, {MODEL.get(ident, {}).get('label', ident)}",
-                        fontsize=9)
+            a.set_title(f"{preset}: exp. 2, F vs ẋ, {NAME.get(ident, ident)}", fontsize=9)
         a = axes[row, ncols - 1]
         cats = ["exp. 1", *(f"exp. 2\n{v:g} V" for v in EXP2_VOLTAGES), "broad-\nband"]
         width = 0.8 / max(len(per), 1)
@@ -532,7 +589,7 @@ def fig_overview(runs: Mapping[str, object]):
                     a.text(xi, 100 * yi, f"{100 * yi:.1f}", ha="center", va="bottom", fontsize=7)
         a.set_xticks(np.arange(len(cats)), cats)
         a.set_ylabel("force NRMSE [%]")
-        a.set_title(f"{preset}: NRMSE of both identifiers")
+        a.set_title(f"{preset}: NRMSE of {'both' if len(per) == 2 else 'the'} identifiers")
         a.grid(axis="x", visible=False)
     handles = [Line2D([], [], **PLANT)] + [Line2D([], [], lw=1.2, **MODEL[k]) for k in idents if k in MODEL]
     fig.legend(handles=handles, loc="outside upper center", ncols=len(handles), frameon=False)

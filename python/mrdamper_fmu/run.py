@@ -1,9 +1,12 @@
 """Whole runs of the FMU: from arrays or a CSV, the paper's two experiments (docs/model.md §5) and the
-broadband scenario, with either identifier model (``identifier="paper"`` or ``"bank"``, docs/model.md §7).
+broadband scenario, with any of the three identifier models (``identifier="paper"``, ``"bank"``
+(docs/model.md §7) or ``"bw"``, the Bouc-Wen bank of docs/model.md §8).
 
 Every run follows the row convention of the reference CLI (``mrdamper simulate``): for each
 communication point t_i set the inputs for t_i, read all outputs (row i), then step to t_{i+1}.
-Results are dicts of numpy arrays keyed by ``time``, the input names and the output names.
+Results are dicts of numpy arrays keyed by ``time``, the input names and the output names
+(``CSV_HEADER``: the Real outputs, the Bouc-Wen bank's ``BW_OUTPUTS`` and the Integer
+``bw_selected``, stored as float64 like every other column, as the CLI's CSV holds it).
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .fmu import BANK_THETA, CSV_HEADER, INPUTS, OUTPUTS, THETA, DamperFMU
+from .fmu import (BANK_THETA, BW_REAL_OUTPUTS, BW_THETA, CSV_HEADER, INPUTS, INTEGER_OUTPUTS, OUTPUTS,
+                  THETA, DamperFMU)
 from .presets import preset as _preset
 from .progress import Progress
 
@@ -27,21 +31,36 @@ Result = dict  # {name: np.ndarray}
 # CSV in the CLI's format
 
 
-def read_csv(path: str | os.PathLike) -> Result:
-    """A numeric CSV with a header row → {column name: float64 array}."""
+def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> Result:
+    """A numeric CSV with a header row → {column name: float64 array}; ``columns`` (optional):
+    only these (faster on the CLI's wide CSVs; a missing one is a ValueError)."""
     with open(path, newline="") as f:
         text = f.read()
     data = header = None
     lines = text.splitlines()
+    wanted = None
     if lines and '"' not in text:  # fast path: plain numbers, one row a line
         header = [h.strip() for h in lines[0].split(",")]
         body = [ln for ln in lines[1:] if ln.strip()]
-        cells = ",".join(body).split(",") if body else []
-        if len(cells) == len(body) * len(header):
-            try:
-                data = np.array(cells, dtype=np.float64).reshape(-1, len(header))
+        if columns is not None:
+            missing = [c for c in columns if c not in header]
+            if missing:
+                raise ValueError(f"{path}: no column(s) {', '.join(missing)}")
+            wanted = [header.index(c) for c in columns]
+        if body:
+            try:  # numpy's C parser: correctly rounded, as float() (about 1.5× faster)
+                sub = np.loadtxt(body, delimiter=",", dtype=np.float64, ndmin=2, usecols=wanted)
+                # every row must have every cell (usecols alone would not see a short row)
+                if all(ln.count(",") == len(header) - 1 for ln in body):
+                    data = sub
             except ValueError:
                 data = None
+            if data is not None and data.shape != (len(body), len(header) if wanted is None else len(wanted)):
+                data = None
+            if data is not None and wanted is not None:
+                return {name: data[:, k].copy() for k, name in enumerate(columns)}
+        else:
+            data = np.empty((0, len(header)))
     if data is None:
         # the slow path, which also says where a file is malformed (as the CLI does)
         reader = csv.reader(text.splitlines())
@@ -68,7 +87,13 @@ def read_csv(path: str | os.PathLike) -> Result:
                                      "is not a number") from None
             rows.append(values)
         data = np.array(rows, dtype=np.float64).reshape(-1, len(header))
-    return {name: data[:, k].copy() for k, name in enumerate(header)}
+    out = {name: data[:, k].copy() for k, name in enumerate(header)}
+    if columns is not None:
+        missing = [c for c in columns if c not in out]
+        if missing:
+            raise ValueError(f"{path}: no column(s) {', '.join(missing)}")
+        return {c: out[c] for c in columns}
+    return out
 
 
 def write_csv(result: Mapping, path: str | os.PathLike, columns: Sequence[str] | None = None) -> Path:
@@ -83,12 +108,21 @@ def write_csv(result: Mapping, path: str | os.PathLike, columns: Sequence[str] |
 
 
 # ---------------------------------------------------------------------------------------------
-# identifier models (docs/model.md §3 and §7)
+# identifier models (docs/model.md §3, §7 and §8)
 
-IDENTIFIERS = {"paper": 1, "bank": 2}  # name → FMU parameter identifier_model
+IDENTIFIERS = {"paper": 1, "bank": 2, "bw": 3}  # name → FMU parameter identifier_model
 IDENTIFIER_NAMES = tuple(IDENTIFIERS)
 BANK_RATES = (3000.0, 10000.0, 30000.0, 100000.0)  # κ_j, 1/m (FMU bank_rate_1..4 start values)
 BANK_THETA_START = tuple(f"bank_theta_start_{i}" for i in range(1, 21))
+# The Bouc-Wen bank (docs/model.md §8): observer rates r_j (FMU bw_rate_1..6), the ρ of its M
+# models (bw_rho_1..6, m/(N·s)), the θ̂(0) parameters (the same for every model).
+BW_RATES = (2000.0, 5000.0, 10000.0, 20000.0, 50000.0, 100000.0)
+BW_RHOS = (1.5e-5, 2.0e-5, 2.5e-5, 3.0e-5, 3.5e-5, 4.0e-5)
+BW_MODELS = len(BW_RHOS)
+BW_THETA_START = tuple(f"bw_theta_start_{i}" for i in range(1, 24))
+BW_RHO_PARAMETERS = tuple(f"bw_rho_{m}" for m in range(1, BW_MODELS + 1))
+# θ lengths of the three models: 4 (Eq. 6), 20 (§7), 23 (§8)
+THETA_LENGTHS = {"paper": 4, "bank": 20, "bw": 23}
 THETA_START = tuple(f"theta{k}_start" for k in range(1, 5))
 # The paper identifier's defaults (FMU start values of sigma2, sigma1_min, kappa_min).
 SIGMA2 = 2060.0
@@ -97,7 +131,7 @@ KAPPA_MIN = 4000.0
 
 
 def identifier_model(identifier: str | int) -> int:
-    """"paper" → 1, "bank" → 2 (1 and 2 pass through); anything else is a ValueError."""
+    """"paper" → 1, "bank" → 2, "bw" → 3 (1, 2 and 3 pass through); anything else is a ValueError."""
     if isinstance(identifier, str):
         try:
             return IDENTIFIERS[identifier]
@@ -105,14 +139,14 @@ def identifier_model(identifier: str | int) -> int:
             raise ValueError(f"unknown identifier {identifier!r}; choose one of "
                              f"{', '.join(IDENTIFIERS)}") from None
     if isinstance(identifier, (int, np.integer, float)) and not isinstance(identifier, bool) \
-            and identifier in (1, 2):
+            and identifier in (1, 2, 3):
         return int(identifier)
-    raise ValueError(f"identifier must be one of {', '.join(IDENTIFIERS)} (or identifier_model 1, 2), "
+    raise ValueError(f"identifier must be one of {', '.join(IDENTIFIERS)} (or identifier_model 1, 2, 3), "
                      f"not {identifier!r}")
 
 
 def identifier_name(start_values: Mapping | None) -> str:
-    """The identifier a start-value dict selects ("paper" unless identifier_model = 2)."""
+    """The identifier a start-value dict selects ("paper" unless identifier_model = 2 or 3)."""
     m = (start_values or {}).get("identifier_model", 1)
     return IDENTIFIER_NAMES[identifier_model(m) - 1]
 
@@ -141,18 +175,22 @@ def time_grid(duration: float, step: float, start: float = 0.0) -> np.ndarray:
     return start + np.arange(n + 1, dtype=np.float64) * step
 
 
-def simulate(time, x, xdot, v=None, F_measured=None, *, start_values: Mapping | None = None,
-             fmu: str | os.PathLike | None = None, progress: bool | None = None,
-             label: str = "simulate", identifier: str | None = None) -> Result:
+def simulate(time, x, xdot, v=None, F_measured=None, F_desired=None, *,
+             start_values: Mapping | None = None, fmu: str | os.PathLike | None = None,
+             progress: bool | None = None, label: str = "simulate",
+             identifier: str | None = None) -> Result:
     """Runs the FMU over the communication points ``time`` with the given input arrays.
 
-    ``v`` defaults to 0 V, ``F_measured`` to 0 (only used with ``identifier_source = 2``).
-    ``identifier`` = "paper" (the paper's LuGre identifier) or "bank" (the observer bank of
-    docs/model.md §7) sets the parameter ``identifier_model`` (1 or 2); ``None`` leaves it to
+    ``v`` defaults to 0 V, ``F_measured`` to 0 (only used with ``identifier_source = 2`` and by
+    v_inverse's fallback), ``F_desired`` to 0 (the force a controller wants: only the output
+    v_inverse depends on it, docs/model.md §8). ``identifier`` = "paper" (the paper's LuGre
+    identifier), "bank" (the observer bank of docs/model.md §7) or "bw" (the Bouc-Wen bank of
+    docs/model.md §8) sets the parameter ``identifier_model`` (1, 2 or 3); ``None`` leaves it to
     ``start_values`` (default: the FMU's start value, the paper's). An ``identifier_model`` in
     ``start_values`` that disagrees with ``identifier`` is a ValueError.
-    Returns {"time", "x", "xdot", "v", "F_measured", "F", "F_hat", ...} as float64 arrays of
-    len(time).
+    Returns {"time", "x", "xdot", "v", "F_measured", "F_desired", "F", "F_hat", ...,
+    "bw_theta_1", ..., "bw_selected", "u_hat", "d2F_hat_dv2", "v_inverse"} (``CSV_HEADER``) as
+    float64 arrays of len(time).
     """
     start_values = with_identifier(start_values, identifier)
     t = np.asarray(time, dtype=np.float64)
@@ -161,36 +199,57 @@ def simulate(time, x, xdot, v=None, F_measured=None, *, start_values: Mapping | 
     xdot = np.broadcast_to(np.asarray(xdot, dtype=np.float64), (n,))
     v = np.zeros(n) if v is None else np.broadcast_to(np.asarray(v, dtype=np.float64), (n,))
     fm = np.zeros(n) if F_measured is None else np.broadcast_to(np.asarray(F_measured, dtype=np.float64), (n,))
+    fd = None if F_desired is None else np.broadcast_to(np.asarray(F_desired, dtype=np.float64), (n,))
     if n < 1:
         raise ValueError("empty time grid")
     if n > 1 and not np.all(np.diff(t) > 0):
         raise ValueError("time must be strictly increasing")
-    out = np.empty((n, len(OUTPUTS)))
     with DamperFMU(fmu, start_values, start_time=float(t[0]),
-                   inputs0=(x[0], xdot[0], v[0], fm[0])) as d, \
+                   inputs0=(x[0], xdot[0], v[0], fm[0]) + (() if fd is None else (fd[0],))) as d, \
             Progress(n, label, enabled=progress) as bar:
-        set_inputs, outputs_into, do_step = d.set_inputs, d.outputs_into, d.do_step
+        has_fd = "F_desired" in d.variables
+        if fd is None and has_fd:
+            fd = np.zeros(n)
+        # the Real outputs (OUTPUTS, then the Bouc-Wen bank's, if the FMU has them) in one
+        # fmi2GetReal per row, bw_selected with one fmi2GetInteger
+        bw_real = tuple(name for name in BW_REAL_OUTPUTS if name in d.variables)
+        ints = tuple(name for name in INTEGER_OUTPUTS if name in d.variables)
+        real_names = OUTPUTS + bw_real
+        out = np.empty((n, len(real_names)))
+        iout = np.zeros((n, len(ints)))
+        write_row, do_step, set_inputs = d.row_writer(out, real_names), d.do_step, d.set_inputs
+        get_ints = d.integer_getter(*ints) if ints else None
         for i in range(n):
-            set_inputs(x[i], xdot[i], v[i], fm[i])
-            outputs_into(out[i])
+            if has_fd:
+                set_inputs(x[i], xdot[i], v[i], fm[i], fd[i])
+            else:
+                set_inputs(x[i], xdot[i], v[i], fm[i])
+            write_row(i)
+            if get_ints is not None:
+                iout[i] = get_ints()
             if i + 1 < n:
                 do_step(t[i + 1] - t[i], t[i])
             if (i & 1023) == 0:
                 bar.update(i)
     res: Result = {"time": t.copy(), "x": np.array(x), "xdot": np.array(xdot), "v": np.array(v),
                    "F_measured": np.array(fm)}
-    for k, name in enumerate(OUTPUTS):
+    if fd is not None:
+        res["F_desired"] = np.array(fd)
+    for k, name in enumerate(real_names):
         res[name] = out[:, k].copy()
-    return res
+    for k, name in enumerate(ints):
+        res[name] = iout[:, k].copy()
+    return {name: res[name] for name in (*CSV_HEADER, *res) if name in res}  # the CLI's column order
 
 
 def simulate_csv(path: str | os.PathLike, **kw) -> Result:
-    """Runs the inputs of a CSV with columns time,x,xdot,v[,F_measured] (the CLI's ``--inputs``)."""
+    """Runs the inputs of a CSV with columns time,x,xdot,v[,F_measured][,F_desired] (the CLI's
+    ``--inputs``)."""
     d = read_csv(path)
     missing = [c for c in ("time", "x", "xdot", "v") if c not in d]
     if missing:
         raise ValueError(f"{path}: missing column(s) {', '.join(missing)}")
-    return simulate(d["time"], d["x"], d["xdot"], d["v"], d.get("F_measured"), **kw)
+    return simulate(d["time"], d["x"], d["xdot"], d["v"], d.get("F_measured"), d.get("F_desired"), **kw)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -244,7 +303,7 @@ def run_paper_exp1(preset: str | Mapping | None = "alvarez2002", step: float = 1
                    duration: float = EXP1_DURATION, start_values: Mapping | None = None,
                    fmu=None, progress: bool | None = None, identifier: str | None = None) -> Result:
     """Experiment 1 (identification) through the FMU; ``preset`` is a name or a dict,
-    ``identifier`` "paper" or "bank" (None: as ``start_values`` says, default the paper's)."""
+    ``identifier`` "paper", "bank" or "bw" (None: as ``start_values`` says, default the paper's)."""
     t = time_grid(duration, step)
     x, xdot, v = paper_exp1_inputs(t)
     return simulate(t, x, xdot, v, start_values=_start_values(preset, start_values), fmu=fmu,
@@ -261,19 +320,49 @@ def final_bank_theta(result: Mapping) -> list[float]:
     return [float(result[k][-1]) for k in BANK_THETA]
 
 
-def frozen_start_values(theta: Sequence[float], identifier: str | None = None) -> dict:
+def final_bw_theta(result: Mapping) -> list[float]:
+    """θ̂ of the Bouc-Wen bank's reported model m* (``bw_theta_1..23``, physical units) at the
+    last row."""
+    return [float(result[k][-1]) for k in BW_THETA]
+
+
+def final_bw_rho(result: Mapping) -> float:
+    """ρ of the Bouc-Wen bank's reported model (``bw_rho``, m/(N·s)) at the last row: the ρ its
+    ``final_bw_theta`` was identified with (a frozen bank needs both)."""
+    return float(result["bw_rho"][-1])
+
+
+def frozen_start_values(theta: Sequence[float], identifier: str | None = None,
+                        rho: float | None = None) -> dict:
     """Start values that freeze an identifier at ``theta``: 4 values → ``theta1..4_start`` (the
-    paper's model), 20 → ``bank_theta_start_1..20`` (the bank), with identification off and
-    ``identifier_model`` set. ``identifier`` (optional) must agree with the length."""
+    paper's model), 20 → ``bank_theta_start_1..20`` (the bank), 23 → ``bw_theta_start_1..23``
+    (the Bouc-Wen bank), with identification off and ``identifier_model`` set. ``identifier``
+    (optional) must agree with the length.
+
+    The Bouc-Wen bank's θ belongs to one model, of one ρ (``final_bw_rho``): ``rho`` is required
+    with 23 values and sets every ``bw_rho_1..6`` to it, so that the model a frozen bank reports
+    (model 1: frozen, the selection cost J stays 0 and m* = 1) is the one θ was identified with
+    (what the reference CLI's frozen experiment 2 does). ``rho`` with 4 or 20 values is an error."""
     theta = [float(x) for x in theta]
-    by_length = {4: "paper", 20: "bank"}.get(len(theta))
+    by_length = {n: name for name, n in THETA_LENGTHS.items()}.get(len(theta))
     if by_length is None:
-        raise ValueError(f"theta has {len(theta)} values: 4 (the paper's model) or 20 (the bank)")
+        raise ValueError(f"theta has {len(theta)} values: 4 (the paper's model), 20 (the bank) "
+                         "or 23 (the Bouc-Wen bank)")
     if identifier is not None and identifier_model(identifier) != IDENTIFIERS[by_length]:
-        raise ValueError(f"identifier={identifier!r} needs {4 if identifier_model(identifier) == 1 else 20} "
-                         f"values of theta, got {len(theta)}")
-    names = THETA_START if by_length == "paper" else BANK_THETA_START
+        needed = THETA_LENGTHS[IDENTIFIER_NAMES[identifier_model(identifier) - 1]]
+        raise ValueError(f"identifier={identifier!r} needs {needed} values of theta, got {len(theta)}")
+    names = {"paper": THETA_START, "bank": BANK_THETA_START, "bw": BW_THETA_START}[by_length]
     sv: dict = dict(zip(names, theta))
+    if by_length == "bw":
+        if rho is None:
+            raise ValueError("the Bouc-Wen bank's 23 values of theta need the rho they were identified "
+                             "with: rho=final_bw_rho(result)")
+        rho = float(rho)
+        if not (math.isfinite(rho) and rho > 0):
+            raise ValueError(f"rho must be a positive number (m/(N·s)), not {rho!r}")
+        sv.update({name: rho for name in BW_RHO_PARAMETERS})
+    elif rho is not None:
+        raise ValueError(f"rho is the Bouc-Wen bank's (23 values of theta), not the {by_length} model's")
     sv["identification_enabled"] = False
     sv["identifier_model"] = IDENTIFIERS[by_length]
     return sv
@@ -282,16 +371,22 @@ def frozen_start_values(theta: Sequence[float], identifier: str | None = None) -
 def run_paper_exp2(preset: str | Mapping | None = "alvarez2002", theta: Sequence[float] | None = None,
                    step: float = 1e-3, *, duration: float = EXP2_DURATION,
                    start_values: Mapping | None = None, fmu=None,
-                   progress: bool | None = None, identifier: str | None = None) -> Result:
+                   progress: bool | None = None, identifier: str | None = None,
+                   rho: float | None = None) -> Result:
     """Experiment 2 (validation): θ̂ frozen at ``theta``.
 
     ``theta``: 4 values (``final_theta(exp1)``) freeze the paper's model, 20
-    (``final_bank_theta(exp1)``) the bank (``bank_theta_start_1..20``); the length selects the
-    identifier, and ``identifier`` (optional) must agree with it. ``None`` = θ̂ = 0 of
-    ``identifier`` (default the paper's)."""
+    (``final_bank_theta(exp1)``) the bank (``bank_theta_start_1..20``), 23
+    (``final_bw_theta(exp1)``, with ``rho=final_bw_rho(exp1)``) the Bouc-Wen bank
+    (``bw_theta_start_1..23``, every ``bw_rho_m`` = rho); the length selects the identifier,
+    and ``identifier`` (optional) must agree with it. ``None`` = θ̂ = 0 of ``identifier``
+    (default the paper's)."""
     if theta is None:
-        theta = [0.0] * (20 if identifier is not None and identifier_model(identifier) == 2 else 4)
-    frozen = frozen_start_values(theta, identifier)
+        name = IDENTIFIER_NAMES[identifier_model(identifier) - 1] if identifier is not None else "paper"
+        theta = [0.0] * THETA_LENGTHS[name]
+        if name == "bw" and rho is None:
+            rho = BW_RHOS[0]  # θ̂ = 0: F̂ = 0 whatever ρ is
+    frozen = frozen_start_values(theta, identifier, rho)
     sv = _start_values(preset, start_values)
     if "identifier_model" in sv and identifier_model(sv["identifier_model"]) != frozen["identifier_model"]:
         raise ValueError(f"identifier_model = {sv['identifier_model']!r} in start_values disagrees with "
@@ -402,7 +497,10 @@ def sample_aligned(result: Mapping, sample_period: float = 1e-3) -> Result:
     Row i (i ≥ 1) carries F_hat and F_error of the sample at t_s = t_i − Ts (when the
     communication step equals Ts); the plant force the identifier fitted there is F_hat + F_error.
     Returns {"time": t_s, "x", "xdot", "v" (inputs at t_s, interpolated on the rows),
-    "F_plant", "F_hat", "F_error", θ̂ and the recovered parameters after that sample}.
+    "F_plant", "F_hat", "F_error", θ̂ and the recovered parameters after that sample, and for
+    the Bouc-Wen bank bw_theta_*, bw_rho, bw_selected of that sample's reported model, and
+    ``u_hat``, the voltage the sample's model used (û for the Bouc-Wen bank, max(v, 0) for the
+    others: the ``u_hat`` read at t_s itself, before the step, as it is the next sample's)}.
     """
     t = np.asarray(result["time"], dtype=np.float64)
     ts = sample_times(result, sample_period)[1:]
@@ -411,9 +509,12 @@ def sample_aligned(result: Mapping, sample_period: float = 1e-3) -> Result:
         out[name] = np.interp(ts, t, np.asarray(result[name]))
     out["F_plant"] = identifier_target(result)[1:]
     for name in ("F_hat", "F_error", *THETA, "sigma0", "sigma1", "a0", "a1", "z_hat", *BANK_THETA,
-                 "yield_force", "post_yield_damping", "stiffness_hat", "force_offset"):
+                 "yield_force", "post_yield_damping", "stiffness_hat", "force_offset",
+                 *BW_THETA, "bw_rho", "bw_selected"):
         if name in result:
             out[name] = np.asarray(result[name])[1:]
+    if "u_hat" in result:
+        out["u_hat"] = np.asarray(result["u_hat"])[:-1]
     return out
 
 
@@ -443,6 +544,26 @@ def bank_recovered(theta, v, rates: Sequence[float] = BANK_RATES) -> dict:
     return {"yield_force": fy, "post_yield_damping": c, "stiffness": k, "force_offset": f0}
 
 
+def bw_recovered(theta, v) -> dict:
+    """The recovered quantities of the Bouc-Wen bank (docs/model.md §8) from the 23 θ's of its
+    reported model (physical units, ``bw_theta_1..23``; or an array of shape (..., 23), e.g. θ̂
+    over time) at the voltage(s) ``v`` (the steady filtered voltage û = v; in sustained sliding
+    every observer state w_j → ±1): {"yield_force": F_y(v) = Σ_j (θ_{j,1} + θ_{j,û}·v +
+    θ_{j,û²}·v²), "post_yield_damping": c(v) = θ_ẋ + θ_ẋû·v + θ_ẋû²·v², "stiffness": k = θ_x,
+    "force_offset": f0 = θ_1}. Arrays broadcast (θ's leading shape against v)."""
+    th = np.asarray(theta, dtype=np.float64)
+    if th.shape[-1] != 23:
+        raise ValueError(f"the Bouc-Wen bank has 23 θ's, got {th.shape[-1]}")
+    v = np.asarray(v, dtype=np.float64)
+    fy = 0.0
+    for j in range(6):
+        fy = fy + th[..., 3 * j] + th[..., 3 * j + 1] * v + th[..., 3 * j + 2] * v * v
+    c = th[..., 18] + th[..., 19] * v + th[..., 20] * v * v
+    k = th[..., 21] + 0.0 * v
+    f0 = th[..., 22] + 0.0 * v
+    return {"yield_force": fy, "post_yield_damping": c, "stiffness": k, "force_offset": f0}
+
+
 def paper_recovered(theta, v, sigma2: float = SIGMA2, sigma1_min: float = SIGMA1_MIN,
                     kappa_min: float = KAPPA_MIN) -> dict:
     """The steady-sliding limits of the paper's model (Eq. 6) from θ̂1..4 at the voltage(s) ``v``:
@@ -463,8 +584,11 @@ def paper_recovered(theta, v, sigma2: float = SIGMA2, sigma1_min: float = SIGMA1
 
 def recovered(result: Mapping, v, identifier: str, start_values: Mapping | None = None) -> dict:
     """The recovered F_y(v), c(v), k, f0 of ``identifier`` from the last row of ``result``
-    (``start_values``: the run's, for non-default bank rates, σ2, σ1_min, κ_min)."""
+    (``start_values``: the run's, for non-default bank rates, σ2, σ1_min, κ_min; the Bouc-Wen
+    bank's formulas do not depend on its settings)."""
     sv = dict(start_values or {})
+    if identifier_model(identifier) == 3:
+        return bw_recovered(final_bw_theta(result), v)
     if identifier_model(identifier) == 2:
         rates = [float(sv.get(f"bank_rate_{j}", BANK_RATES[j - 1])) for j in range(1, 5)]
         return bank_recovered(final_bank_theta(result), v, rates)

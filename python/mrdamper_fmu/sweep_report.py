@@ -34,7 +34,8 @@ import numpy as np
 STORY_HEIGHT = 0.5  # m, assumed (see the module docstring)
 DRIFT_LIMITS_PCT = (0.2, 0.5, 1.0)  # % of the story height
 CASE_COLORS = {"uncontrolled": "0.45", "passive-off": "tab:blue", "passive-on": "tab:orange",
-               "semi-active": "tab:green", "semi-active-bank": "tab:red", "clipped-optimal": "tab:purple"}
+               "semi-active": "tab:green", "semi-active-bank": "tab:red", "semi-active-bw": "tab:brown",
+               "clipped-optimal": "tab:purple"}
 BETA_BOUNDS = (0.02, 3.0)
 
 
@@ -98,6 +99,10 @@ def _fmt(x: float, digits: int = 3) -> str:
 
 def _pct(x: float) -> str:
     return "–" if x is None or not np.isfinite(x) else f"{100 * x:.0f} %"
+
+
+def _pct1(x: float) -> str:
+    return "–" if x is None or not np.isfinite(x) else f"{100 * x:.1f} %"
 
 
 def ida_figure(ok, story_height: float, limits_pct: Sequence[float]):
@@ -288,6 +293,28 @@ def markdown(df, ok, frag, red, settings: dict, story_height: float, limits_pct,
             r = red[red["case"] == case]
             L.append(f"| {case} | " + " | ".join(_pct(r[r["pga_g"] == p]["max_drift_m"].median())
                                                  if (r["pga_g"] == p).any() else "–" for p in pgas) + " |")
+        L.append("")
+    ident = [c for c in cases if c in set(ok["case"]) and ok[ok["case"] == c]["identifier_nrmse"].notna().any()]
+    if ident:
+        L += ["## Online identification", "",
+              "Median over the records of the FMU identifier's online NRMSE (RMS of the a-priori error over RMS of the "
+              "force it fitted, the whole run; identifier_model in brackets: 1 the paper's, 2 the observer bank, 3 the "
+              "Bouc-Wen bank) / for the controllers with a desired force the median RMS(F − f_d) [N]:", "",
+              "| case | " + " | ".join(f"{p:g} g" for p in pgas) + " |", "|---" * (len(pgas) + 1) + "|"]
+        for case in ident:
+            d = ok[ok["case"] == case]
+            ims = sorted(set(int(x) for x in d["identifier_model"] if x))
+            cells = []
+            for p in pgas:
+                s = d[d["pga_g"] == p]
+                if not len(s):
+                    cells.append("–")
+                    continue
+                cell = _pct1(s["identifier_nrmse"].median())
+                if s["rms_force_tracking_error_N"].notna().any():
+                    cell += f" / {s['rms_force_tracking_error_N'].median():.1f}"
+                cells.append(cell)
+            L.append(f"| {case} ({', '.join(map(str, ims))}) | " + " | ".join(cells) + " |")
         L.append("")
     L += ["## Fragility", "",
           "P(max story drift > limit | PGA) = Φ(ln(PGA/θ)/β), maximum likelihood on the number of records exceeding "

@@ -598,9 +598,9 @@ pub struct Simulation {
     /// of a paper-identifier run stays small (the bank's covariance alone is 3.2 kB, the
     /// Bouc-Wen bank's 25 kB).
     model: Running,
-    /// Room for the Bouc-Wen bank's rollback copy in the rare steps that need one.
+    /// The Bouc-Wen bank's samples of the current step, and room for its rollback copy.
     #[serde(skip)]
-    rollback: Rollback,
+    pending: Pending,
 }
 
 /// What a step changes, but the banks' states: the per-step rollback copy. Serialized as if its
@@ -624,32 +624,14 @@ struct Run {
     sample_voltage: Option<f64>,
 }
 
-/// A copy of the Bouc-Wen bank's state, for a step whose samples cannot all wait for the end
-/// of its plant integration (more than [`PENDING_SAMPLES`] of them): allocated the first time
-/// one is needed. Not part of the state: equal to any other, and cloned empty.
-#[derive(Debug, Default)]
-struct Rollback(Option<Box<BwIdentifier>>);
-
-impl Clone for Rollback {
-    fn clone(&self) -> Self {
-        Rollback(None)
-    }
-}
-
-impl PartialEq for Rollback {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-/// The Bouc-Wen bank's samples of a step wait for the step's plant integration to succeed
-/// (its identifier does not feed back into the plant): on a failed step nothing was changed,
-/// without copying 25 kB of state per step. This many fit; a step with more (a step longer
-/// than 16 sample periods) takes a copy of the bank first.
+/// The Bouc-Wen bank's samples wait for the step's plant integration to succeed (its
+/// identifier does not feed back into the plant): on a failed step nothing was changed, without
+/// copying 25 kB of state per step. This many fit; a step with more (a step longer than 16
+/// sample periods) copies the bank first.
 pub const PENDING_SAMPLES: usize = 16;
 
 /// One sample of the Bouc-Wen bank, waiting for the end of the step's plant integration.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy, Debug, Default)]
 struct PendingSample {
     t_sample: f64,
     x: f64,
@@ -658,21 +640,28 @@ struct PendingSample {
     target: f64,
 }
 
-/// The samples of the current step that wait (see [`PENDING_SAMPLES`]).
+/// The samples of the current step that wait (see [`PENDING_SAMPLES`]), and a copy of the bank
+/// for a step whose samples cannot all wait (allocated the first time one is needed). Between
+/// steps it holds nothing: not part of the state, equal to any other, and cloned empty. It
+/// lives in the simulation so that a step initializes none of it.
+#[derive(Debug, Default)]
 struct Pending {
     samples: [PendingSample; PENDING_SAMPLES],
     count: usize,
-    /// Whether the bank was copied into the rollback before samples were applied in the step.
+    /// Whether `rollback` holds the bank as it was before this step's first applied sample.
     copied: bool,
+    rollback: Option<Box<BwIdentifier>>,
 }
 
-impl Pending {
-    fn new() -> Self {
-        Pending {
-            samples: [PendingSample::default(); PENDING_SAMPLES],
-            count: 0,
-            copied: false,
-        }
+impl Clone for Pending {
+    fn clone(&self) -> Self {
+        Pending::default()
+    }
+}
+
+impl PartialEq for Pending {
+    fn eq(&self, _: &Self) -> bool {
+        true
     }
 }
 
@@ -731,7 +720,7 @@ impl From<SimulationV2> for Simulation {
                 Some(bank) => Running::Bank(bank),
                 None => Running::Paper,
             },
-            rollback: Rollback::default(),
+            pending: Pending::default(),
         }
     }
 }
@@ -779,7 +768,7 @@ impl From<SimulationV1> for Simulation {
             config: s.config.into(),
             run,
             model: Running::Paper,
-            rollback: Rollback::default(),
+            pending: Pending::default(),
         }
     }
 }
@@ -870,15 +859,18 @@ impl Simulation {
             sample_voltage: None,
         };
         let model = Running::new(config.identifier_model, config.identifiers());
-        let rollback = Rollback(match &model {
-            Running::BoucWen(bw) => Some(bw.clone()),
-            _ => None,
-        });
+        let pending = Pending {
+            rollback: match &model {
+                Running::BoucWen(bw) => Some(bw.clone()),
+                _ => None,
+            },
+            ..Pending::default()
+        };
         let mut sim = Simulation {
             config,
             run,
             model,
-            rollback,
+            pending,
         };
         sim.set_inputs(inputs)?;
         sim.run.plant = PlantState::initial(inputs.x);
@@ -1326,19 +1318,24 @@ impl Simulation {
             Running::Bank(b) => Some(*b),
             _ => None,
         };
-        let mut pending = Pending::new();
-        match self.step_unchecked(h, end, &mut pending) {
+        match self.step_unchecked(h, end) {
             Ok(()) => {
-                self.apply_pending(&mut pending);
+                if self.pending.count > 0 {
+                    self.apply_pending();
+                }
+                self.pending.copied = false;
                 Ok(())
             }
             Err(e) => {
                 self.run = before;
-                match (&mut self.model, bank_before, &self.rollback.0) {
+                let p = &mut self.pending;
+                match (&mut self.model, bank_before, &p.rollback) {
                     (Running::Bank(b), Some(saved), _) => *b = saved,
-                    (Running::BoucWen(b), _, Some(saved)) if pending.copied => **b = **saved,
+                    (Running::BoucWen(b), _, Some(saved)) if p.copied => **b = **saved,
                     _ => {}
                 }
+                p.count = 0;
+                p.copied = false;
                 Err(e)
             }
         }
@@ -1370,12 +1367,7 @@ impl Simulation {
 
     /// [`Simulation::step`] after its checks; `end` are the inputs extended to t + h.
     #[inline(always)]
-    fn step_unchecked(
-        &mut self,
-        h: f64,
-        end: Inputs,
-        pending: &mut Pending,
-    ) -> Result<(), SimulationError> {
+    fn step_unchecked(&mut self, h: f64, end: Inputs) -> Result<(), SimulationError> {
         let t0 = self.run.time;
         let t_end = t0 + h;
         let ts = self.config.identifier.sample_period;
@@ -1399,7 +1391,7 @@ impl Simulation {
             let tau_sample = (t_sample - t0).clamp(tau, h);
             self.advance(tau, tau_sample)?;
             tau = tau_sample;
-            self.sample(tau, t_sample, pending);
+            self.sample(tau, t_sample);
             self.run.next_sample += 1;
         }
         self.advance(tau, h)?;
@@ -1425,7 +1417,7 @@ impl Simulation {
     /// One identifier sample at τ into the step (docs/model.md §3): its inputs and the force it
     /// fits. The Bouc-Wen bank's waits in `pending` for the end of the step's plant
     /// integration (see [`PENDING_SAMPLES`]); the others are applied at once.
-    fn sample(&mut self, tau: f64, t_sample: f64, pending: &mut Pending) {
+    fn sample(&mut self, tau: f64, t_sample: f64) {
         let inputs = self.inputs_at(tau);
         let v = inputs.v.max(0.0);
         let target = match self.config.identifier.source {
@@ -1437,18 +1429,20 @@ impl Simulation {
         };
         self.run.sample_voltage = Some(v);
         if let Running::BoucWen(bw) = &self.model {
+            let pending = &mut self.pending;
             if pending.count == PENDING_SAMPLES {
                 // Full: the waiting samples are applied now, the bank copied first (once per
                 // step) so that a later failure in this step can still undo them.
                 if !pending.copied {
-                    match &mut self.rollback.0 {
+                    match &mut pending.rollback {
                         Some(saved) => **saved = **bw,
-                        None => self.rollback.0 = Some(bw.clone()),
+                        None => pending.rollback = Some(bw.clone()),
                     }
                     pending.copied = true;
                 }
-                self.apply_pending(pending);
+                self.apply_pending();
             }
+            let pending = &mut self.pending;
             pending.samples[pending.count] = PendingSample {
                 t_sample,
                 x: inputs.x,
@@ -1463,12 +1457,12 @@ impl Simulation {
     }
 
     /// Applies the Bouc-Wen bank's waiting samples in order.
-    fn apply_pending(&mut self, pending: &mut Pending) {
-        for k in 0..pending.count {
-            let s = pending.samples[k];
+    fn apply_pending(&mut self) {
+        for k in 0..self.pending.count {
+            let s = self.pending.samples[k];
             self.identify(s.t_sample, s.x, s.xdot, s.v, s.target);
         }
-        pending.count = 0;
+        self.pending.count = 0;
     }
 
     /// The running identifier's sample with these inputs and target, and its bookkeeping

@@ -253,10 +253,12 @@ impl BankIdentifier {
             &mut self.covariance,
             &u,
             error,
-            shared.forgetting_factor,
-            settings.covariance_trace_max,
-            // no bound: the bank's results are those of the release that introduced it
-            f64::INFINITY,
+            rls::Limits {
+                forgetting_factor: shared.forgetting_factor,
+                trace_max: settings.covariance_trace_max,
+                // no bound: the bank's results are those of the release that introduced it
+                information_max: f64::INFINITY,
+            },
         );
         if !applied {
             self.skipped_samples += 1;

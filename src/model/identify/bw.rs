@@ -190,6 +190,46 @@ pub fn scale(i: usize) -> f64 {
     }
 }
 
+/// Rows of a stored covariance column: [`TERMS`] padded to a whole number of 4-wide vectors.
+pub const COVARIANCE_ROWS: usize = 24;
+
+/// One model's covariance P on the scaled θ, its columns padded to [`COVARIANCE_ROWS`] rows
+/// (the padding is 0): see `rls::update_padded`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BwCovariance {
+    columns: [[f64; COVARIANCE_ROWS]; TERMS],
+}
+
+impl BwCovariance {
+    /// p0·I.
+    pub fn diagonal(p0: f64) -> Self {
+        let mut columns = [[0.0; COVARIANCE_ROWS]; TERMS];
+        for (j, column) in columns.iter_mut().enumerate() {
+            column[j] = p0;
+        }
+        BwCovariance { columns }
+    }
+
+    /// P as a matrix.
+    pub fn matrix(&self) -> BwMatrix {
+        BwMatrix::from_fn(|i, j| self.columns[j][i])
+    }
+
+    /// trace(P).
+    pub fn trace(&self) -> f64 {
+        (0..TERMS).map(|i| self.columns[i][i]).sum()
+    }
+
+    /// Finite, exactly symmetric, a positive diagonal, and the padding 0.
+    pub fn is_consistent(&self) -> bool {
+        let padding_zero = self
+            .columns
+            .iter()
+            .all(|c| c[TERMS..].iter().all(|&x| x == 0.0));
+        padding_zero && rls::is_consistent(&self.matrix())
+    }
+}
+
 /// One model m of the bank: its observers, scaled estimate, covariance and selection cost.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BwModel {
@@ -198,7 +238,7 @@ pub struct BwModel {
     /// θs = θ·s/F_ref, the estimate its RLS works on.
     pub theta_scaled: BwVector,
     /// P on θs: exactly symmetric with a positive diagonal.
-    pub covariance: BwMatrix,
+    pub covariance: BwCovariance,
     /// J_m, N²: the exponentially weighted mean of its squared a-priori error.
     pub cost: f64,
     /// Its a-priori prediction F̂_{m,k} at the latest sample, N.
@@ -235,18 +275,22 @@ pub struct BwIdentifier {
 
 /// The exact step of ẇ = r·d·(1 − w²) if w·d > 0, ẇ = r·d otherwise (Bouc-Wen with n = 2,
 /// γ = β, scaled to w ∈ (−1, 1)) over s = r·d·Ts (docs/model.md §8): towards saturation the
-/// solution is tanh(atanh(w) + s); away from it the linear step, until it crosses zero, where
-/// tanh of the linear value takes over.
+/// solution is tanh(atanh(w) + s), here by the addition theorem (w + t)/(1 + w·t), t = tanh(s):
+/// the same number without the atanh (a quarter of the bank's cost in libm), and exactly ±1
+/// where t is; away from saturation the linear step, until it crosses zero, where tanh of the
+/// linear value takes over.
 #[inline]
 fn observer_step(w: f64, s: f64) -> f64 {
     let next = if w * s > 0.0 {
-        (w.clamp(-W_LIMIT, W_LIMIT).atanh() + s).tanh()
+        let w = w.clamp(-W_LIMIT, W_LIMIT);
+        let t = tanh(s);
+        (w + t) / (1.0 + w * t)
     } else {
         let linear = w + s;
         if linear * w > 0.0 {
             linear
         } else {
-            linear.tanh()
+            tanh(linear)
         }
     };
     if next.is_finite() {
@@ -256,6 +300,14 @@ fn observer_step(w: f64, s: f64) -> f64 {
     }
 }
 
+/// tanh(s) = −expm1(−2|s|)/(2 + expm1(−2|s|))·sign(s): libm's own formula for tanh, with the
+/// one expm1 called directly (libm's tanh around it cost as much again, 36 times a sample).
+#[inline]
+fn tanh(s: f64) -> f64 {
+    let e = (-2.0 * s.abs()).exp_m1();
+    (-e / (2.0 + e)).copysign(s)
+}
+
 impl BwIdentifier {
     /// The state at `t_start`: w = 0, û = 0, J = 0, θ̂ = θ̂(0) and P = P0·I for every model.
     pub fn new(settings: &BwSettings) -> Self {
@@ -263,7 +315,7 @@ impl BwIdentifier {
         let model = BwModel {
             w: [0.0; OBSERVERS],
             theta_scaled: BwVector::from_fn(|i, _| settings.theta_start[i] * s[i] / reference::F),
-            covariance: BwMatrix::from_diagonal_element(settings.p0),
+            covariance: BwCovariance::diagonal(settings.p0),
             cost: 0.0,
             f_hat: 0.0,
         };
@@ -333,6 +385,11 @@ impl BwIdentifier {
         let cost_weight = (-ts / settings.selection_time).exp();
         let track = finite && shared.enabled;
         let scaled_target = target / reference::F;
+        let limits = rls::Limits {
+            forgetting_factor: shared.forgetting_factor,
+            trace_max: settings.covariance_trace_max,
+            information_max: INFORMATION_MAX,
+        };
         let mut skipped = !finite;
         for (model, &rho) in self.models.iter_mut().zip(&settings.rhos) {
             let u = Self::regressor(model, x, xdot, u_hat);
@@ -345,14 +402,12 @@ impl BwIdentifier {
             }
             let f_hat = reference::F * prediction;
             if update
-                && !rls::update(
+                && !rls::update_padded(
                     &mut model.theta_scaled,
-                    &mut model.covariance,
+                    &mut model.covariance.columns,
                     &u,
                     scaled_target - prediction,
-                    shared.forgetting_factor,
-                    settings.covariance_trace_max,
-                    INFORMATION_MAX,
+                    limits,
                 )
             {
                 skipped = true;
@@ -465,7 +520,7 @@ impl BwIdentifier {
                 && m.cost.is_finite()
                 && m.cost >= 0.0
                 && m.f_hat.is_finite()
-                && rls::is_consistent(&m.covariance)
+                && m.covariance.is_consistent()
         });
         models_ok
             && self.reported < MODELS

@@ -17,29 +17,49 @@ pub fn updates(target: f64, enabled: bool, excitation: f64, excitation_min: f64)
     target.is_finite() && enabled && excitation >= excitation_min
 }
 
+/// The rules of an update: λ, the trace cap on P and the bound on uᵀ·P·u/λ (see [`update`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// λ, in (0, 1].
+    pub forgetting_factor: f64,
+    /// The bound on trace(P).
+    pub trace_max: f64,
+    /// The bound on uᵀ·P·u/λ (infinite: none).
+    pub information_max: f64,
+}
+
 /// One RLS update of the scaled estimate `theta` and covariance `covariance` for the scaled
 /// regressor `u` and the scaled a-priori error `error` (Eq. 14): L = P·u/(λ + uᵀ·P·u),
-/// θ += L·e, P = (P − L·uᵀ·P)/λ, with P scaled down to trace `trace_max` when it would exceed
+/// θ += L·e, P = (P − L·uᵀ·P)/λ, with P scaled down to the trace cap when it would exceed
 /// it (without excitation P grows as λ^(−k)). Returns false, and leaves both untouched, when
 /// the update is not representable (θ not finite, or P's new diagonal not finite and positive),
 /// and, where `information_max` is finite, when uᵀ·P·u is negative or above
 /// `information_max`·λ: such a sample would shrink P along u by more than that factor at once,
 /// and the rounding of P − (P·u)(P·u)ᵀ/d then leaves P indefinite (a 1e6 V spike through the
 /// Bouc-Wen bank's û² terms did).
-#[inline(always)]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 pub fn update<const N: usize>(
     theta: &mut SVector<f64, N>,
     covariance: &mut SMatrix<f64, N, N>,
     u: &SVector<f64, N>,
     error: f64,
-    lambda: f64,
-    trace_max: f64,
-    information_max: f64,
+    limits: Limits,
 ) -> bool {
-    // L = P·u / (λ + uᵀ·P·u); θs += L·e. By reference: `covariance * u` copies the matrix first
-    // (callgrind: a 330-instruction memcpy per sample at N = 20), which clippy misses.
-    #[allow(clippy::op_ref)]
-    let pu = &*covariance * u;
+    let Limits {
+        forgetting_factor: lambda,
+        trace_max,
+        information_max,
+    } = limits;
+    // L = P·u / (λ + uᵀ·P·u); θs += L·e. P·u column by column, y_i += P_ij·u_j for j in order:
+    // the operations and the order of nalgebra's gemv (so the bits of `&P * u`), written out so
+    // that it is compiled for the dispatched target too.
+    let mut product = [0.0; N];
+    for (column, &uj) in covariance.data.0.iter().zip(u.iter()) {
+        for (y, &pij) in product.iter_mut().zip(column) {
+            *y += pij * uj;
+        }
+    }
+    let pu = SVector::<f64, N>::from(product);
     let information = u.dot(&pu);
     if information_max.is_finite()
         && !(information >= 0.0 && information <= information_max * lambda)
@@ -98,4 +118,74 @@ pub fn is_consistent<const N: usize>(covariance: &SMatrix<f64, N, N>) -> bool {
     covariance.iter().all(|v| v.is_finite())
         && (0..N).all(|i| covariance[(i, i)] > 0.0)
         && *covariance == covariance.transpose()
+}
+
+/// [`update`] on a covariance whose columns are padded to R ≥ N rows (`columns[j][i]` = P_ij;
+/// the rows N..R are 0 and stay 0): with R a multiple of the vector width every column is whole
+/// vectors, without the scalar tail an odd N leaves (the Bouc-Wen bank's N = 23: R = 24). The
+/// same rules as [`update`] (trace cap, representability, `information_max`). The rank-one
+/// term is r_i·r_j with r = q·√(f/d), q = P·u: exactly symmetric (a product commutes) and three
+/// operations per element, P_ij·f − r_i·r_j, where [`update`] needs four.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+pub fn update_padded<const N: usize, const R: usize>(
+    theta: &mut SVector<f64, N>,
+    columns: &mut [[f64; R]; N],
+    u: &SVector<f64, N>,
+    error: f64,
+    limits: Limits,
+) -> bool {
+    let Limits {
+        forgetting_factor: lambda,
+        trace_max,
+        information_max,
+    } = limits;
+    let p = columns;
+    // On plain arrays: loops over nalgebra's iterators did not vectorize.
+    let u: [f64; N] = (*u).into();
+    // q = P·u over the padded rows (the padding stays 0)
+    let mut q = [0.0; R];
+    for (column, &uj) in p.iter().zip(&u) {
+        for (qi, &pij) in q.iter_mut().zip(column) {
+            *qi += pij * uj;
+        }
+    }
+    let information: f64 = u.iter().zip(&q).map(|(a, b)| a * b).sum();
+    if information_max.is_finite()
+        && !(information >= 0.0 && information <= information_max * lambda)
+    {
+        return false;
+    }
+    let denominator = lambda + information;
+    let gain_error = error / denominator;
+    let next_theta = SVector::<f64, N>::from_fn(|i, _| theta[i] + q[i] * gain_error);
+    // The new diagonal first: it decides the trace cap (folded into the factor f) and whether
+    // the update is representable.
+    let inverse_denominator = 1.0 / denominator;
+    let reduced: [f64; N] = std::array::from_fn(|i| p[i][i] - q[i] * q[i] * inverse_denominator);
+    let trace: f64 = reduced.iter().map(|r| r / lambda).sum();
+    let factor = if trace > trace_max {
+        trace_max / trace / lambda
+    } else {
+        1.0 / lambda
+    };
+    let scale = (factor * inverse_denominator).sqrt();
+    let r: [f64; R] = std::array::from_fn(|i| q[i] * scale);
+    // Representable: θ finite, and the new diagonal P_ii·f − r_i² finite and positive (before
+    // and after the cap), checked over whole arrays without branches.
+    let mut ok = scale.is_finite() && trace.is_finite();
+    for i in 0..N {
+        let before_cap = reduced[i] / lambda;
+        let after = p[i][i] * factor - r[i] * r[i];
+        ok &= before_cap > 0.0 && after > 0.0 && after <= f64::MAX && next_theta[i].is_finite();
+    }
+    if !ok {
+        return false;
+    }
+    *theta = next_theta;
+    for (column, &rj) in p.iter_mut().zip(&r) {
+        for (pij, &ri) in column.iter_mut().zip(&r) {
+            *pij = *pij * factor - ri * rj;
+        }
+    }
+    true
 }
