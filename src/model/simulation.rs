@@ -1070,11 +1070,17 @@ impl Simulation {
     /// One expression: `|value| <= limit` is false for NaN and ±∞.
     #[inline]
     fn inputs_acceptable(inputs: &Inputs) -> bool {
+        Self::moving_inputs_acceptable(inputs) && inputs.f_desired.abs() <= INPUT_LIMIT
+    }
+
+    /// [`Simulation::inputs_acceptable`] for the inputs a step extends (F_desired is held: it
+    /// was checked when it was set).
+    #[inline]
+    fn moving_inputs_acceptable(inputs: &Inputs) -> bool {
         inputs.x.abs() <= INPUT_LIMIT
             && inputs.xdot.abs() <= INPUT_LIMIT
             && inputs.v.abs() <= INPUT_LIMIT
             && (inputs.f_measured.abs() <= INPUT_LIMIT || inputs.f_measured.is_nan())
-            && inputs.f_desired.abs() <= INPUT_LIMIT
     }
 
     /// Which input a step would carry out of range: the one [`Simulation::input_error`]
@@ -1306,7 +1312,7 @@ impl Simulation {
         // largest at an end; x, quadratic, moves at most |ẋ|·h from its ends. NaN only as a
         // dropout of F_measured.
         let end = self.inputs_at(h);
-        if !Self::inputs_acceptable(&end) {
+        if !Self::moving_inputs_acceptable(&end) {
             return Err(Self::extrapolation_error(end, h));
         }
         // On error nothing changes: the run is restored from a copy, and the bank (3.2 kB of
@@ -1320,10 +1326,10 @@ impl Simulation {
         };
         match self.step_unchecked(h, end) {
             Ok(()) => {
-                if self.pending.count > 0 {
+                if self.pending.count > 0 || self.pending.copied {
                     self.apply_pending();
+                    self.pending.copied = false;
                 }
-                self.pending.copied = false;
                 Ok(())
             }
             Err(e) => {
