@@ -51,6 +51,17 @@ fn vr(name: &str) -> u32 {
     description::by_name(name).unwrap().vr
 }
 
+/// The identifier model of instance k, where it is not the paper's: the observer bank on
+/// instance 5 and the Bouc-Wen bank on instance 7 (odd: compared across FMI versions too; 7 also
+/// fits the measured force).
+fn identifier_model(k: usize) -> Option<i32> {
+    match k {
+        5 => Some(2),
+        7 => Some(3),
+        _ => None,
+    }
+}
+
 fn steps() -> usize {
     let seconds: f64 = std::env::var("MRDAMPER_THREADS_SECONDS")
         .ok()
@@ -117,6 +128,13 @@ impl Runner {
                     OK
                 );
             }
+            if let Some(model) = identifier_model(k) {
+                let m = [vr("identifier_model")];
+                assert_eq!(
+                    ffi!(api.set_integer)(c, m.as_ptr(), 1, [model].as_ptr()),
+                    OK
+                );
+            }
             assert_eq!(ffi!(api.exit_initialization_mode)(c), OK);
         }
         Runner {
@@ -158,6 +176,13 @@ impl Runner {
                 let source = [vr("identifier_source")];
                 assert_eq!(
                     ffi!(api3.set_int32)(c, source.as_ptr(), 1, [2].as_ptr(), 1),
+                    OK
+                );
+            }
+            if let Some(model) = identifier_model(k) {
+                let m = [vr("identifier_model")];
+                assert_eq!(
+                    ffi!(api3.set_int32)(c, m.as_ptr(), 1, [model].as_ptr(), 1),
                     OK
                 );
             }
