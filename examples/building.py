@@ -53,7 +53,7 @@ IDENTIFIER_LABEL = {1: "paper (LuGre, Eq. 6)", 2: "observer bank (docs/model.md 
 MODEL_INVERSE_CASES = (*INVERSE_CASES, *V_INVERSE_CASES)
 # The targets set for the observer bank in the semi-active loop.
 BANK_NRMSE_TARGET = 0.12
-# The targets set for semi-active-bw (issue 18, item 7): online NRMSE over the whole record, no peak of
+# The targets set for semi-active-bw: online NRMSE over the whole record, no peak of
 # the table (displacement, drift, acceleration of each floor, peak damper force) worse than
 # semi-active-bank's by more than BW_PEAK_MARGIN (relative), and in the robustness runs every value
 # finite and the NRMSE at most BW_ROBUST_NRMSE_TARGET.
@@ -530,7 +530,7 @@ def bw_markdown(res: dict, pct, mm) -> list:
                         f"({100 * r:+.1f} %)" for name, r in pk["relative_change"].items())
     sel = bw.get("bw_selected_fraction")
     rho = [f"{1e5 * r:g}" for r in b.BW_RHO]
-    L = ["semi-active-bw's targets (issue 18, item 7), measured:", "",
+    L = ["semi-active-bw's targets, measured:", "",
          f"* online NRMSE over the whole record ≤ {pct(n['target'])}: {pct(n['value'])} (after the first second "
          f"{pct(n['after_1s'])}; semi-active-bank {pct(n['bank'])}) — {yn(n['met'])}. docs/model.md §8 reports "
          f"{pct(sm['identifier_nrmse'])} (after 1 s {pct(sm['identifier_nrmse_after_1s'])}) for its independent "

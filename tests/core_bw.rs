@@ -9,31 +9,11 @@ use mrdamper::model::{
     Config, ForceSource, IdentifierModel, IdentifierSettings, Inputs, Preset, Simulation,
 };
 
+mod core_support;
+use core_support::{exp1_nrmse as exp1, spencer_sliding};
+
 fn bw_config(preset: Preset) -> Config {
-    Config {
-        plant: preset.parameters(),
-        identifier_model: IdentifierModel::BoucWen,
-        ..Config::default()
-    }
-}
-
-fn exp1(config: Config) -> (f64, Simulation) {
-    let (_, sim) = scenario::run_paper_exp1(config, 1e-3).unwrap();
-    (sim.error_window().unwrap().nrmse(), sim)
-}
-
-/// The steady-sliding force of the Spencer plant from Eqs. (1a)-(1c), derived independently
-/// of the code (as in tests/core_bank.rs): a yield force c1/(c0 + c1)·α·z_b and a slope
-/// c0·c1/(c0 + c1), z_b = (A/(γ+β))^(1/n).
-fn spencer_sliding(preset: Preset, v: f64) -> (f64, f64) {
-    let p = preset.parameters();
-    let (alpha, c0, c1) = (
-        p.alpha_a + p.alpha_b * v,
-        p.c0a + p.c0b * v,
-        p.c1a + p.c1b * v,
-    );
-    let z_bound = (p.a / (p.gamma + p.beta)).powf(1.0 / p.n);
-    (c1 / (c0 + c1) * alpha * z_bound, c0 * c1 / (c0 + c1))
+    core_support::config(preset, IdentifierModel::BoucWen)
 }
 
 /// Experiment 1 (6-36 s): ≤ 0.35 % on `alvarez2002` and ≤ 0.65 % on `spencer1997` (an

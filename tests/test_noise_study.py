@@ -1,4 +1,4 @@
-"""examples/noise_study.py: the sensor-noise study of the three identifiers (issue 18, item 8).
+"""examples/noise_study.py: the sensor-noise study of the three identifiers.
 
 One quick run (experiment 1 of spencer1997, all three identifiers, full length, about 7 s) checks
 the pipeline: without noise it must reproduce the CLI's own NRMSE (so the samples fed to
@@ -65,7 +65,7 @@ def test_noise_free_matches_the_independent_implementation(quick, ident, spec):
 
 
 def test_model3_with_noise_meets_the_target(quick):
-    """Issue 18: model 3 on spencer1997 exp. 1 with 2 % noise ≤ 2.5 %. docs/model.md §8 measured
+    """The target: model 3 on spencer1997 exp. 1 with 2 % noise ≤ 2.5 %. docs/model.md §8 measured
     2.0 % on an independent implementation (0.54 % without noise); here seeds 1-6 and 18 gave
     1.82-1.86 %. The noise must cost something (below 1 % it did not reach the identifier)."""
     bw = quick["identifiers"]["bw"]

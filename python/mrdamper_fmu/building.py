@@ -837,9 +837,10 @@ def identified_sliding(run: Mapping, v) -> dict:
     identifier holds at each point of the run, evaluated at the fixed voltage ``v`` (the FMU's
     outputs yield_force, post_yield_damping are the same at the latest sample's voltage): for the
     bank (identifier_model 2) docs/model.md §7 from bank_theta_1..20, for the Bouc-Wen bank
-    (identifier_model 3) §8 from bw_theta_1..23 (``bw_recovered``), for the paper's model the Eq. 6
-    limits from theta1..4 (``run.bank_recovered``, ``run.paper_recovered``)."""
-    from .run import BANK_RATES, KAPPA_MIN, SIGMA1_MIN, SIGMA2, bank_recovered, paper_recovered
+    (identifier_model 3) §8 from bw_theta_1..23, for the paper's model the Eq. 6 limits from
+    theta1..4 (``run.bank_recovered``, ``run.bw_recovered``, ``run.paper_recovered``)."""
+    from .run import (BANK_RATES, KAPPA_MIN, SIGMA1_MIN, SIGMA2, bank_recovered, bw_recovered,
+                      paper_recovered)
 
     sv = run.get("start_values", {})
     if run.get("identifier_model", 1) == 3:
@@ -851,18 +852,6 @@ def identified_sliding(run: Mapping, v) -> dict:
     th = np.column_stack([run[n] for n in THETA])
     return paper_recovered(th, v, float(sv.get("sigma2", SIGMA2)), float(sv.get("sigma1_min", SIGMA1_MIN)),
                            float(sv.get("kappa_min", KAPPA_MIN)))
-
-
-def bw_recovered(theta, v) -> dict:
-    """The Bouc-Wen bank's recovered quantities (docs/model.md §8) from θ̂ (…, 23, the order of
-    bw_theta_1..23) at voltage v: F_y(v) = Σ_j (θ_j,1 + θ_j,û·v + θ_j,û²·v²),
-    c(v) = θ_ẋ + θ_ẋû·v + θ_ẋû²·v², k = θ_x, f0 = θ_1."""
-    th = np.asarray(theta, dtype=float)
-    v = np.asarray(v, dtype=float)
-    w = th[..., :18].reshape(th.shape[:-1] + (6, 3)).sum(axis=-2)
-    return {"yield_force": w[..., 0] + w[..., 1] * v + w[..., 2] * v * v,
-            "post_yield_damping": th[..., 18] + th[..., 19] * v + th[..., 20] * v * v,
-            "stiffness": th[..., 21], "force_offset": th[..., 22]}
 
 
 def peaks(run: Mapping) -> dict:

@@ -468,34 +468,23 @@ fn print_summary(
             o.sigma0, o.sigma1, o.a0, o.a1
         )?;
     }
-    if let Some(bank) = sim.bank() {
-        let c = sim.config();
-        let at = |v: f64| bank.recovered(&c.bank, v);
-        let (r0, r1, r2) = (at(0.0), at(1.0), at(2.25));
-        writeln!(
-            w,
-            "  observer bank: F_y = {:.1} / {:.1} / {:.1} N and c = {:.1} / {:.1} / {:.1} N s/m \
-             at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
-            r0.yield_force,
-            r1.yield_force,
-            r2.yield_force,
-            r0.post_yield_damping,
-            r1.post_yield_damping,
-            r2.post_yield_damping,
-            r0.stiffness,
-            r0.force_offset
-        )?;
-    }
-    if let Some(bw) = sim.bw() {
-        let at = |v: f64| sim.sliding_at(v);
-        let (r0, r1, r2) = (at(0.0), at(1.0), at(2.25));
-        writeln!(
-            w,
-            "  Bouc-Wen bank, model {} of {} (rho = {:e} m/(N s)): F_y = {:.1} / {:.1} / {:.1} N \
-             and c = {:.1} / {:.1} / {:.1} N s/m at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
+    // The banks' recovered quantities at three voltages (docs/model.md §7-8); the paper's model
+    // reports its θ̂ and Eq. (17) above instead.
+    let label = match sim.bw() {
+        Some(bw) => Some(format!(
+            "Bouc-Wen bank, model {} of {} (rho = {:e} m/(N s))",
             bw.reported + 1,
             mrdamper::model::bw::MODELS,
-            sim.bw_rho(),
+            sim.bw_rho()
+        )),
+        None => sim.bank().map(|_| "observer bank".to_string()),
+    };
+    if let Some(label) = label {
+        let [r0, r1, r2] = [0.0, 1.0, 2.25].map(|v| sim.sliding_at(v));
+        writeln!(
+            w,
+            "  {label}: F_y = {:.1} / {:.1} / {:.1} N and c = {:.1} / {:.1} / {:.1} N s/m \
+             at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
             r0.yield_force,
             r1.yield_force,
             r2.yield_force,

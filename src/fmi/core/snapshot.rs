@@ -522,11 +522,33 @@ mod earlier_releases {
 
     /// The `spencer1997` plant after 0.5 s of experiment 1 at 1 ms.
     fn running() -> ModelData {
+        // the FMU's own time as the communication point: the release that wrote the format-1
+        // fixture kept its sum of the step sizes (0.5000000000000003 s after 500 steps of 1 ms)
+        // where it now takes the master's t (0.5 s); the data must agree bit for bit
+        running_with(|_| {}, true)
+    }
+
+    /// `running()` with the observer bank (identifier_model = 2, bank_P0 = 50), stepped from
+    /// the master's t.
+    fn running_bank() -> ModelData {
+        running_with(
+            |inst| {
+                inst.set_integer(&[vr("identifier_model")], &[2]).unwrap();
+                inst.set_real(&[vr("bank_P0")], &[50.0]).unwrap();
+            },
+            false,
+        )
+    }
+
+    /// The `spencer1997` plant, `configure`d, after 0.5 s of experiment 1 at 1 ms, each step
+    /// from the FMU's own time (`own_time`) or from the master's k·h.
+    fn running_with(configure: fn(&mut Instance), own_time: bool) -> ModelData {
         let mut inst = Instance::new(Api::Fmi2, Logger::silent());
         let p = crate::model::Preset::Spencer1997.parameters();
         for n in crate::model::PlantParameters::NAMES {
             inst.set_real(&[vr(n)], &[p.get(n).unwrap()]).unwrap();
         }
+        configure(&mut inst);
         inst.enter_initialization_mode().unwrap();
         let io = [vr("x"), vr("xdot"), vr("v")];
         let inputs = crate::model::scenario::paper_exp1::inputs;
@@ -537,10 +559,8 @@ mod earlier_releases {
             let t = k as f64 * 1e-3;
             let i = inputs(t);
             inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
-            // the FMU's own time as the communication point: the release that wrote the
-            // fixture kept its sum of the step sizes (0.5000000000000003 s after 500 steps of
-            // 1 ms) where it now takes the master's t (0.5 s); the data must agree bit for bit
-            inst.do_step(inst.data().time(), 1e-3).unwrap();
+            let from = if own_time { inst.data().time() } else { t };
+            inst.do_step(from, 1e-3).unwrap();
         }
         inst.data().clone()
     }
@@ -562,30 +582,6 @@ mod earlier_releases {
             assert_eq!(data, expected, "{file}");
         }
     }
-    /// `running()` with the observer bank (identifier_model = 2) and a measured force.
-    fn running_bank() -> ModelData {
-        let mut inst = Instance::new(Api::Fmi2, Logger::silent());
-        let p = crate::model::Preset::Spencer1997.parameters();
-        for n in crate::model::PlantParameters::NAMES {
-            inst.set_real(&[vr(n)], &[p.get(n).unwrap()]).unwrap();
-        }
-        inst.set_integer(&[vr("identifier_model")], &[2]).unwrap();
-        inst.set_real(&[vr("bank_P0")], &[50.0]).unwrap();
-        inst.enter_initialization_mode().unwrap();
-        let io = [vr("x"), vr("xdot"), vr("v")];
-        let inputs = crate::model::scenario::paper_exp1::inputs;
-        let i = inputs(0.0);
-        inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
-        inst.exit_initialization_mode().unwrap();
-        for k in 0..500 {
-            let t = k as f64 * 1e-3;
-            let i = inputs(t);
-            inst.set_real(&io, &[i.x, i.xdot, i.v]).unwrap();
-            inst.do_step(t, 1e-3).unwrap();
-        }
-        inst.data().clone()
-    }
-
     /// The release of 2026-12-22 (FMI 2.0 format 2 and FMI 3.0 format 1, before the Bouc-Wen
     /// bank of docs/model.md §8) wrote these fixtures from the runs rebuilt here; the current
     /// code must decode each into exactly the data the same calls give now. With

@@ -256,8 +256,6 @@ impl BankIdentifier {
             rls::Limits {
                 forgetting_factor: shared.forgetting_factor,
                 trace_max: settings.covariance_trace_max,
-                // no bound: the bank's results are those of the release that introduced it
-                information_max: f64::INFINITY,
             },
         );
         if !applied {

@@ -41,17 +41,12 @@ pub const TERM_X: usize = TERM_XDOT + 3;
 /// Position of the constant 1.
 pub const TERM_ONE: usize = TERM_XDOT + 4;
 
-/// Scaling references of docs/model.md §8 (w_ref = 1, û_ref = 1 V): with them the algorithm
-/// is unit-free.
+/// Scaling references of docs/model.md §8: those of the §7 bank for x, ẋ and F, w_ref = 1 and
+/// û_ref = 1 V (the §7 bank's v_ref); with them the algorithm is unit-free.
 pub mod reference {
-    /// x_ref, m.
-    pub const X: f64 = 0.01;
-    /// ẋ_ref, m/s.
-    pub const XDOT: f64 = 0.2;
+    pub use super::super::bank::reference::{F, X, XDOT};
     /// û_ref, V.
-    pub const U: f64 = 1.0;
-    /// F_ref, N.
-    pub const F: f64 = 1000.0;
+    pub const U: f64 = super::super::bank::reference::V;
 }
 
 /// The most one sample may shrink a model's covariance along its regressor (uᵀ·P·u/λ): a
@@ -388,7 +383,6 @@ impl BwIdentifier {
         let limits = rls::Limits {
             forgetting_factor: shared.forgetting_factor,
             trace_max: settings.covariance_trace_max,
-            information_max: INFORMATION_MAX,
         };
         let mut skipped = !finite;
         for (model, &rho) in self.models.iter_mut().zip(&settings.rhos) {
@@ -408,6 +402,7 @@ impl BwIdentifier {
                     &u,
                     scaled_target - prediction,
                     limits,
+                    INFORMATION_MAX,
                 )
             {
                 skipped = true;

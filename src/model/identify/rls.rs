@@ -17,26 +17,33 @@ pub fn updates(target: f64, enabled: bool, excitation: f64, excitation_min: f64)
     target.is_finite() && enabled && excitation >= excitation_min
 }
 
-/// The rules of an update: λ, the trace cap on P and the bound on uᵀ·P·u/λ (see [`update`]).
+/// The rules of an update: λ and the trace cap on P.
 #[derive(Clone, Copy, Debug)]
 pub struct Limits {
     /// λ, in (0, 1].
     pub forgetting_factor: f64,
     /// The bound on trace(P).
     pub trace_max: f64,
-    /// The bound on uᵀ·P·u/λ (infinite: none).
-    pub information_max: f64,
+}
+
+impl Limits {
+    /// The factor that divides P by λ and, where its new trace would exceed the cap, scales it
+    /// down to the cap (without excitation P grows as λ^(−k)).
+    #[inline(always)]
+    fn factor(self, trace: f64) -> f64 {
+        if trace > self.trace_max {
+            self.trace_max / trace / self.forgetting_factor
+        } else {
+            1.0 / self.forgetting_factor
+        }
+    }
 }
 
 /// One RLS update of the scaled estimate `theta` and covariance `covariance` for the scaled
 /// regressor `u` and the scaled a-priori error `error` (Eq. 14): L = P·u/(λ + uᵀ·P·u),
 /// θ += L·e, P = (P − L·uᵀ·P)/λ, with P scaled down to the trace cap when it would exceed
 /// it (without excitation P grows as λ^(−k)). Returns false, and leaves both untouched, when
-/// the update is not representable (θ not finite, or P's new diagonal not finite and positive),
-/// and, where `information_max` is finite, when uᵀ·P·u is negative or above
-/// `information_max`·λ: such a sample would shrink P along u by more than that factor at once,
-/// and the rounding of P − (P·u)(P·u)ᵀ/d then leaves P indefinite (a 1e6 V spike through the
-/// Bouc-Wen bank's û² terms did).
+/// the update is not representable (θ not finite, or P's new diagonal not finite and positive).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 pub fn update<const N: usize>(
     theta: &mut SVector<f64, N>,
@@ -45,11 +52,7 @@ pub fn update<const N: usize>(
     error: f64,
     limits: Limits,
 ) -> bool {
-    let Limits {
-        forgetting_factor: lambda,
-        trace_max,
-        information_max,
-    } = limits;
+    let lambda = limits.forgetting_factor;
     // L = P·u / (λ + uᵀ·P·u); θs += L·e. P·u column by column, y_i += P_ij·u_j for j in order:
     // the operations and the order of nalgebra's gemv (so the bits of `&P * u`), written out so
     // that it is compiled for the dispatched target too.
@@ -60,13 +63,7 @@ pub fn update<const N: usize>(
         }
     }
     let pu = SVector::<f64, N>::from(product);
-    let information = u.dot(&pu);
-    if information_max.is_finite()
-        && !(information >= 0.0 && information <= information_max * lambda)
-    {
-        return false;
-    }
-    let denominator = lambda + information;
+    let denominator = lambda + u.dot(&pu);
     let gain = pu / denominator;
     let next_theta = *theta + gain * error;
     // P = (P − L·uᵀ·P)/λ = (P − (P·u)(P·u)ᵀ/d)/λ, element by element as (P_ij − (q_i·q_j)/d)·f:
@@ -85,11 +82,7 @@ pub fn update<const N: usize>(
         trace += d;
         diagonal_ok &= d > 0.0 && d <= f64::MAX;
     }
-    let factor = if trace > trace_max {
-        trace_max / trace / lambda
-    } else {
-        1.0 / lambda
-    };
+    let factor = limits.factor(trace);
     // Kept only if representable: θ finite, and P's new diagonal finite and positive after the
     // cap (rounding or a tiny cap can break the latter); otherwise the last good P stays. A
     // finite positive diagonal bounds the rest: |q_i·q_j| ≤ max(q_i², q_j²), and P_ij was
@@ -123,7 +116,10 @@ pub fn is_consistent<const N: usize>(covariance: &SMatrix<f64, N, N>) -> bool {
 /// [`update`] on a covariance whose columns are padded to R ≥ N rows (`columns[j][i]` = P_ij;
 /// the rows N..R are 0 and stay 0): with R a multiple of the vector width every column is whole
 /// vectors, without the scalar tail an odd N leaves (the Bouc-Wen bank's N = 23: R = 24). The
-/// same rules as [`update`] (trace cap, representability, `information_max`). The rank-one
+/// same rules as [`update`] (trace cap, representability), and one more: an update with uᵀ·P·u
+/// negative or above `information_max`·λ is refused too. Such a sample would shrink P along u by
+/// more than that factor at once, and the rounding of the rank-one update then leaves P
+/// indefinite (a 1e6 V spike through the Bouc-Wen bank's û² terms did). The rank-one
 /// term is r_i·r_j with r = q·√(f/d), q = P·u: exactly symmetric (a product commutes) and three
 /// operations per element, P_ij·f − r_i·r_j, where [`update`] needs four.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
@@ -133,12 +129,9 @@ pub fn update_padded<const N: usize, const R: usize>(
     u: &SVector<f64, N>,
     error: f64,
     limits: Limits,
+    information_max: f64,
 ) -> bool {
-    let Limits {
-        forgetting_factor: lambda,
-        trace_max,
-        information_max,
-    } = limits;
+    let lambda = limits.forgetting_factor;
     let p = columns;
     // On plain arrays: loops over nalgebra's iterators did not vectorize.
     let u: [f64; N] = (*u).into();
@@ -150,9 +143,7 @@ pub fn update_padded<const N: usize, const R: usize>(
         }
     }
     let information: f64 = u.iter().zip(&q).map(|(a, b)| a * b).sum();
-    if information_max.is_finite()
-        && !(information >= 0.0 && information <= information_max * lambda)
-    {
+    if !(information >= 0.0 && information <= information_max * lambda) {
         return false;
     }
     let denominator = lambda + information;
@@ -163,11 +154,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     let inverse_denominator = 1.0 / denominator;
     let reduced: [f64; N] = std::array::from_fn(|i| p[i][i] - q[i] * q[i] * inverse_denominator);
     let trace: f64 = reduced.iter().map(|r| r / lambda).sum();
-    let factor = if trace > trace_max {
-        trace_max / trace / lambda
-    } else {
-        1.0 / lambda
-    };
+    let factor = limits.factor(trace);
     let scale = (factor * inverse_denominator).sqrt();
     let r: [f64; R] = std::array::from_fn(|i| q[i] * scale);
     // Representable: θ finite, and the new diagonal P_ii·f − r_i² finite and positive (before
