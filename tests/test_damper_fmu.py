@@ -260,13 +260,16 @@ def test_every_status_but_ok_and_warning_raises(fmu_path, status):
 
 def test_a_warning_is_logged_not_raised(fmu_path):
     """fmi2Warning (a negative voltage: fmi2SetReal returns it, once per run) is not an error: the
-    call returns, the FMU's warning reaches the log stream."""
+    call returns, the FMU's warning reaches the log stream once, without logging=True (the
+    helpers switch logStatusWarning on), and debug logging stays off."""
     log = io.StringIO()
-    with DamperFMU(fmu_path, SV, inputs0=(0.0, 0.0, 0.0, 0.0), log_stream=log, logging=True) as d:
-        d.setter("v")(-1.0)
-        d.do_step(H)
+    with DamperFMU(fmu_path, SV, inputs0=(0.0, 0.0, 0.0, 0.0), log_stream=log) as d:
+        for _ in range(3):
+            d.setter("v")(-1.0)
+            d.do_step(H)
         assert np.isfinite(d.output("F"))
-    assert "warning: a negative voltage v was set" in log.getvalue(), log.getvalue()
+        assert {c for _, c, _ in d.log} == {"logStatusWarning"}, d.log
+    assert log.getvalue().count("warning: a negative voltage v was set") == 1, log.getvalue()
 
 
 def test_closed_instance_raises_instead_of_calling_the_fmu(fmu_path):

@@ -130,16 +130,29 @@ def test_simulate_csv_names_file_line_and_column(tmp_path, fmu_path):
 
 
 def test_a_refused_start_value_gives_one_clear_error(fmu_path):
+    """The FMU's message is said once: in the FMIError (not also on the log stream, and not with
+    the function name twice), and the half-built instance is freed without fmi2Terminate (illegal
+    before initialization: it would log an error of its own)."""
+    import gc
     import io
+
+    made = []
+
+    class Recorded(mr.DamperFMU):
+        def __init__(self, *args, **kw):
+            made.append(self)
+            super().__init__(*args, **kw)
 
     log = io.StringIO()
     with pytest.raises(mr.FMIError) as e:
-        mr.DamperFMU(fmu_path, start_values={"lambda": -1.0}, log_stream=log)
+        Recorded(fmu_path, start_values={"lambda": -1.0}, log_stream=log)
     text = str(e.value)
     assert text.startswith("fmi2SetReal failed with status 3 (error): "), text
-    assert "(error).:" not in text and "lambda = -1" in text, text
-    import gc
-
-    gc.collect()  # the half-built instance is freed: no fmi2Terminate in state instantiated
-    lines = [line for line in log.getvalue().splitlines() if line]
-    assert len(lines) == 1 and "lambda" in lines[0], lines
+    assert "(error).:" not in text and text.count("lambda = -1") == 1, text
+    assert text.count("fmi2SetReal") == 1, text
+    assert log.getvalue() == ""
+    (half,) = made
+    half.close()
+    gc.collect()
+    errors = [m for s, _, m in half.log if s >= 2]
+    assert len(errors) == 1 and "lambda = -1" in errors[0], half.log

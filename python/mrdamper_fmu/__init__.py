@@ -1,6 +1,6 @@
 """Python helpers for MRDamper.fmu: an MR damper (Spencer et al. 1997 Bouc-Wen model) with online
 identification of a LuGre model with voltage (Alvarez & Jiménez 2002), of the observer bank of
-docs/model.md §7 or of the Bouc-Wen bank of docs/model.md §8, FMI 2.0 Co-Simulation.
+docs/model.md §7 or of the Bouc-Wen bank of docs/model.md §8, FMI 2.0 or FMI 3.0 Co-Simulation.
 
     import mrdamper_fmu as mr
     res = mr.run_paper_exp1("alvarez2002")       # dict of numpy arrays keyed by interface names
@@ -14,7 +14,7 @@ docs/model.md §7 or of the Bouc-Wen bank of docs/model.md §8, FMI 2.0 Co-Simul
 """
 
 from .fmu import (BANK_THETA, BW_OUTPUTS, BW_REAL_OUTPUTS, BW_THETA, CSV_HEADER, INPUTS, INTEGER_OUTPUTS,
-                  OUTPUTS, THETA, DamperFMU, FMIError, FMUNotFoundError, default_fmu_path,
+                  OUTPUTS, THETA, DamperFMU, FMIError, FMUNotFoundError, FMUWarning, default_fmu_path,
                   default_start_values, model_description, require_fmu)
 from .presets import PLANT_PARAMETERS, PRESET_NAMES, PRESETS, preset, start_values
 from .progress import Progress
@@ -30,7 +30,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BANK_THETA", "BW_OUTPUTS", "BW_REAL_OUTPUTS", "BW_THETA", "CSV_HEADER", "INPUTS", "INTEGER_OUTPUTS",
-    "OUTPUTS", "THETA", "DamperFMU", "FMIError", "FMUNotFoundError",
+    "OUTPUTS", "THETA", "DamperFMU", "FMIError", "FMUNotFoundError", "FMUWarning",
     "default_fmu_path", "default_start_values", "model_description", "require_fmu",
     "PLANT_PARAMETERS", "PRESET_NAMES", "PRESETS", "preset", "start_values", "Progress",
     "BANK_RATES", "BW_RATES", "BW_RHOS", "EXP2_VOLTAGES", "IDENTIFIER_NAMES", "IDENTIFIERS",

@@ -1,11 +1,15 @@
-"""Loading and driving MRDamper.fmu (FMI 2.0 Co-Simulation) through fmpy.
+"""Loading and driving MRDamper.fmu (FMI 2.0 Co-Simulation) or MRDamper-fmi3.fmu (FMI 3.0) through fmpy.
 
-``DamperFMU`` wraps one fmpy ``FMU2Slave`` instance with the calls a co-simulation master needs
-(set inputs, ``fmi2DoStep``, read outputs). fmpy instantiates, initializes and terminates the FMU;
-the per-step calls (``fmi2SetReal``, ``fmi2GetReal``, ``fmi2GetInteger``, ``fmi2DoStep``,
-``fmi2SetRealInputDerivatives``) go to the FMU's functions through ctypes directly, on pre-built buffers and cached value references,
-without fmpy's wrappers (in about half the time of a call through them). Every status they return
-is checked; anything but fmi2OK or fmi2Warning raises ``FMIError`` with the FMU's logged message.
+``DamperFMU`` wraps one fmpy ``FMU2Slave`` (or ``FMU3Slave``) instance with the calls a
+co-simulation master needs (set inputs, do a step, read outputs), with the same API for both FMI
+versions: the two FMUs share names and value references, and their outputs are bit-identical.
+fmpy instantiates, initializes and terminates the FMU; the per-step calls (``fmi2SetReal``,
+``fmi2GetReal``, ``fmi2GetInteger``, ``fmi2DoStep``, ``fmi2SetRealInputDerivatives``, or
+``fmi3SetFloat64``, ``fmi3GetFloat64``, ``fmi3GetInt32``, ``fmi3DoStep``) go to the FMU's functions
+through ctypes directly, on pre-built buffers and cached value references, without fmpy's wrappers
+(in about half the time of a call through them). Every status they return is checked; anything but
+OK or Warning raises ``FMIError`` with the FMU's logged message, and the FMU's warnings
+(``logStatusWarning``, enabled by default) are shown once each as ``FMUWarning``.
 ``setter``, ``getter``, ``integer_getter`` and ``row_writer`` are the fastest form (one bound
 function per call site). Variable names are those of docs/interface.md: ``OUTPUTS`` are the Real
 outputs of identifier models 1 and 2 (and the plant), ``BW_OUTPUTS`` those of the Bouc-Wen bank
@@ -17,9 +21,9 @@ from __future__ import annotations
 import atexit
 import os
 import shutil
-import sys
 import tempfile
-from ctypes import c_double, c_int, c_size_t, c_uint, c_void_p
+import warnings
+from ctypes import c_bool, c_double, c_int, c_size_t, c_uint, c_void_p, pointer
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -126,17 +130,49 @@ def model_description(path: str | os.PathLike | None = None):
     return _Extracted.get(require_fmu(path)).model_description
 
 
+def variable_kind(var) -> str:
+    """"Real", "Integer" or "Boolean": the FMI 2.0 type name of a variable of either FMI version
+    (FMI 3.0 calls them Float64, Int32, Boolean)."""
+    try:
+        return _KINDS[var.type]
+    except KeyError:
+        raise TypeError(f"{var.name}: unsupported type {var.type}") from None
+
+
+_KINDS = {"Real": "Real", "Float64": "Real", "Integer": "Integer", "Int32": "Integer", "Boolean": "Boolean"}
+
+
 def default_start_values(path: str | os.PathLike | None = None) -> dict[str, float]:
     """The start values of every parameter in the FMU's modelDescription.xml."""
     out = {}
     for v in model_description(path).modelVariables:
         if v.causality == "parameter" and v.start is not None:
-            out[v.name] = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}[v.type](v.start)
+            out[v.name] = {"Real": float, "Integer": int, "Boolean": lambda s: str(s).lower() in ("true", "1")}[
+                variable_kind(v)](v.start)
     return out
 
 
 class FMIError(RuntimeError):
     pass
+
+
+class FMUWarning(UserWarning):
+    """A warning the FMU reported (log category ``logStatusWarning``), e.g. a negative voltage
+    treated as 0 V. Shown once per message (Python's default warning filter); silence them with
+    ``warnings.simplefilter("ignore", mrdamper_fmu.FMUWarning)``."""
+
+
+# the registry of the FMU warnings already shown (see DamperFMU._show_warnings)
+_WARNING_REGISTRY: dict = {}
+
+# The log categories the helpers switch on by default: the FMU's warnings and errors (errors are
+# reported whatever the setting; naming them keeps them on should that change). Debug logging
+# (logEvents, logCalls) stays off unless ``logging=True``.
+DEFAULT_LOG_CATEGORIES = ("logStatusWarning", "logStatusError")
+
+# The FMI 3.0 names of the per-step functions (a refused call's FMIError names the function called).
+_FMI3_NAMES = {"fmi2SetReal": "fmi3SetFloat64", "fmi2GetReal": "fmi3GetFloat64",
+               "fmi2GetInteger": "fmi3GetInt32", "fmi2DoStep": "fmi3DoStep"}
 
 
 def _status_text(function: str, status: int) -> str:
@@ -147,7 +183,8 @@ def _status_text(function: str, status: int) -> str:
 
 
 class DamperFMU:
-    """One instance of MRDamper.fmu, initialized and ready to step from ``start_time``.
+    """One instance of MRDamper.fmu (FMI 2.0) or MRDamper-fmi3.fmu (FMI 3.0), initialized and
+    ready to step from ``start_time``.
 
     >>> with DamperFMU(start_values=preset("spencer1997")) as d:
     ...     d.set_inputs(x=0.0, xdot=0.1, v=1.0)
@@ -158,83 +195,91 @@ class DamperFMU:
     (x, xdot, v, F_measured[, F_desired], a sequence or a mapping by name) are set during
     initialization (y(0) = x(0)). ``time`` is the current
     communication point; ``do_step(h)`` advances it by h.
+
+    The FMU's warnings (``logStatusWarning``) are on: each distinct message is shown once, as an
+    ``FMUWarning`` through Python's ``warnings`` (or, given ``log_stream``, written there as
+    "[name] warning: message"). Its errors are the text of the ``FMIError`` the refused call
+    raises. ``logging=True`` also switches on the FMU's debug logging (every category: events and
+    a trace of every call, kept in ``log``). ``log`` holds every message received, as
+    (status, category, message).
     """
 
     def __init__(self, path: str | os.PathLike | None = None, start_values: Mapping | None = None,
                  *, name: str = "damper", start_time: float = 0.0,
                  inputs0: Mapping | Sequence | None = None, logging: bool = False,
                  log_stream=None):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
-            fmi2ValueReference,
-        )
-
+        # close() (also from __del__ when this raises) needs these first
+        self._fmu = None
+        self._closed = False
+        # terminate is legal only once initialization is done (FMI state machines)
+        self._initialized = False
         self.path = require_fmu(path)
         ex = _Extracted.get(self.path)
         self.model_description = ex.model_description
         self.variables = ex.variables
+        self.fmi_version = str(self.model_description.fmiVersion)
+        if self.fmi_version.startswith("3"):
+            self._v3 = True
+        elif self.fmi_version.startswith("2"):
+            self._v3 = False
+        else:
+            raise FMIError(f"{self.path.name} is an FMI {self.fmi_version} FMU: the helpers support FMI 2.0 and 3.0")
+        if self.model_description.coSimulation is None:
+            raise FMIError(f"{self.path.name} has no Co-Simulation interface")
         self.name = name
         self.log: list[tuple[int, str, str]] = []
-        self._log_stream = log_stream if log_stream is not None else sys.stderr
-        self._logger = fmi2CallbackLoggerTYPE(self._on_log)
-        cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._callbacks = cb
-        self._fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=ex.dir,
-                              modelIdentifier=self.model_description.coSimulation.modelIdentifier,
-                              instanceName=name)
-        self._closed = False
-        # fmi2Terminate is legal only once initialization is done (FMI 2.0 state machine)
-        self._initialized = False
-        self._fmu.instantiate(callbacks=cb, loggingOn=logging)
+        self._log_stream = log_stream
+        # warnings received during a call, shown when it returns (not from inside the logger
+        # callback: an exception there, e.g. from a "-W error" filter, would be lost in ctypes)
+        self._pending: list[str] = []
+        self._shown: set[str] = set()
+        # self.log[:_reported] is already in an FMIError's text (each message is reported once)
+        self._reported = 0
+        if self._v3:
+            self._instantiate_fmi3(ex, logging)
+        else:
+            self._instantiate_fmi2(ex, logging)
         self._c = self._fmu.component
-        self._Real = fmi2Real
-        # The per-step functions, called without fmpy's wrappers. ``dll[name]`` makes a new function
-        # object each time (``dll.name`` would be fmpy's own, whose argtypes must stay as they are).
-        # They have no argtypes: every argument is passed as a ctypes instance of its C type (the
-        # component as c_void_p, counts as c_size_t, times as c_double, arrays for the pointers),
-        # which ctypes hands over as it is; converting through argtypes costs about as much as the
-        # call itself. A Python int or float passed by mistake is an ArgumentError, not a wrong call.
-        dll = self._fmu.dll
-        self._raw_set_real = self._bind(dll, "fmi2SetReal")
-        self._raw_get_real = self._bind(dll, "fmi2GetReal")
-        self._raw_do_step = self._bind(dll, "fmi2DoStep")
-        self._raw_set_der = self._bind(dll, "fmi2SetRealInputDerivatives")
-        self._raw_get_integer = self._bind(dll, "fmi2GetInteger")
         self._cc = c_void_p(self._c)
+        categories = [c.name for c in self.model_description.logCategories]
+        wanted = [c for c in DEFAULT_LOG_CATEGORIES if c in categories]
+        if not logging and wanted:
+            self._guard(lambda: self._fmu.setDebugLogging(True, wanted))
+        self._bind_functions()
         self._sizes = [c_size_t(i) for i in range(len(OUTPUTS) + 1)]
-        self._t_c, self._h_c, self._true = c_double(), c_double(), c_int(1)
         self._vr_cache: dict[str, int] = {}
 
         vr = self.value_reference
         # x, xdot, v, F_measured[, F_desired] (an FMU before docs/model.md §8 has no F_desired)
         self._has_f_desired = "F_desired" in self.variables
         names_in = INPUTS if self._has_f_desired else INPUTS[:4]
-        self._in_vr = (fmi2ValueReference * len(names_in))(*[vr(n) for n in names_in])
-        self._in_val = (fmi2Real * len(names_in))()
+        self._in_vr = (c_uint * len(names_in))(*[vr(n) for n in names_in])
+        self._in_val = (c_double * len(names_in))()
         # x, xdot, v, F_desired: F_desired set without F_measured
-        self._in_vr_fd = (fmi2ValueReference * 4)(*[vr(n) for n in (*INPUTS[:3], names_in[-1])])
-        self._int_vr = (fmi2ValueReference * 1)()
-        self._int_val = (fmi2Integer * 1)()
-        self._out_vr = (fmi2ValueReference * len(OUTPUTS))(*[vr(n) for n in OUTPUTS])
-        self._out_val = (fmi2Real * len(OUTPUTS))()
+        self._in_vr_fd = (c_uint * 4)(*[vr(n) for n in (*INPUTS[:3], names_in[-1])])
+        self._int_vr = (c_uint * 1)()
+        self._int_val = (c_int * 1)()
+        self._out_vr = (c_uint * len(OUTPUTS))(*[vr(n) for n in OUTPUTS])
+        self._out_val = (c_double * len(OUTPUTS))()
         self._out_np = np.frombuffer(self._out_val, dtype=np.float64)  # a view of _out_val
-        self._one_vr = (fmi2ValueReference * 1)()
-        self._one_val = (fmi2Real * 1)()
-        self._der_vr = (fmi2ValueReference * 2)(vr("xdot"), vr("v"))
-        self._der_order = (fmi2Integer * 2)(1, 1)
-        self._der_val = (fmi2Real * 2)()
+        self._one_vr = (c_uint * 1)()
+        self._one_val = (c_double * 1)()
+        self._der_vr = (c_uint * 2)(vr("xdot"), vr("v"))
+        self._der_order = (c_int * 2)(1, 1)
+        self._der_val = (c_double * 2)()
 
         self.start_time = float(start_time)
         self.time = float(start_time)
-        self._guard(lambda: self._fmu.setupExperiment(startTime=self.start_time))
-        if start_values:
-            self.set(start_values)
-        self._guard(self._fmu.enterInitializationMode)
+        if self._v3:
+            # FMI 3.0 has no fmi3SetupExperiment: the start time comes with fmi3EnterInitializationMode
+            if start_values:
+                self.set(start_values)
+            self._guard(lambda: self._fmu.enterInitializationMode(startTime=self.start_time))
+        else:
+            self._guard(lambda: self._fmu.setupExperiment(startTime=self.start_time))
+            if start_values:
+                self.set(start_values)
+            self._guard(self._fmu.enterInitializationMode)
         if inputs0 is not None:
             if isinstance(inputs0, Mapping):
                 self.set(dict(inputs0))
@@ -243,43 +288,156 @@ class DamperFMU:
         self._guard(self._fmu.exitInitializationMode)
         self._initialized = True
 
+    def _instantiate_fmi2(self, ex, logging: bool):
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+        self._logger = fmi2CallbackLoggerTYPE(self._on_log2)
+        cb = fmi2CallbackFunctions()
+        cb.logger = self._logger
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = cb
+        md = self.model_description
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=ex.dir,
+                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        self._instantiate(lambda: self._fmu.instantiate(callbacks=cb, loggingOn=logging))
+
+    def _instantiate_fmi3(self, ex, logging: bool):
+        from fmpy.fmi3 import FMU3Slave
+
+        md = self.model_description
+        self._fmu = FMU3Slave(guid=md.guid, unzipDirectory=ex.dir,
+                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        # fmpy keeps the ctypes callback it makes of _on_log3 alive (FMU3Slave.logMessage)
+        self._instantiate(lambda: self._fmu.instantiate(loggingOn=logging, logMessage=self._on_log3))
+
+    def _instantiate(self, call):
+        try:
+            call()
+        except Exception as e:  # fmpy: "Failed to instantiate FMU"; the FMU logged why
+            function = "fmi3InstantiateCoSimulation" if self._v3 else "fmi2Instantiate"
+            raise FMIError(self._with_messages(f"{function} failed", function)) from e
+
+    def _bind_functions(self):
+        """The per-step functions, called without fmpy's wrappers, with the FMI 2.0 signatures
+        (for FMI 3.0, thin adapters to the fmi3 functions)."""
+        # ``dll[name]`` makes a new function object each time (``dll.name`` would be fmpy's own,
+        # whose argtypes must stay as they are). They have no argtypes: every argument is passed as
+        # a ctypes instance of its C type (the component as c_void_p, counts as c_size_t, times as
+        # c_double, arrays for the pointers), which ctypes hands over as it is; converting through
+        # argtypes costs about as much as the call itself. A Python int or float passed by mistake
+        # is an ArgumentError, not a wrong call.
+        dll = self._fmu.dll
+        if not self._v3:
+            self._raw_set_real = self._bind(dll, "fmi2SetReal")
+            self._raw_get_real = self._bind(dll, "fmi2GetReal")
+            self._raw_do_step = self._bind(dll, "fmi2DoStep")
+            self._raw_set_der = self._bind(dll, "fmi2SetRealInputDerivatives")
+            self._raw_get_integer = self._bind(dll, "fmi2GetInteger")
+            self._true = c_int(1)  # noSetFMUStatePriorToCurrentPoint
+            self._t_c, self._h_c = c_double(), c_double()
+            return
+        set_f64, get_f64 = self._bind(dll, "fmi3SetFloat64"), self._bind(dll, "fmi3GetFloat64")
+        get_i32, step = self._bind(dll, "fmi3GetInt32"), self._bind(dll, "fmi3DoStep")
+        # fmi3Set/GetFloat64 and fmi3GetInt32 take nValues after the values: one per scalar here
+        self._raw_set_real = lambda c, vr, n, val: set_f64(c, vr, n, val, n)
+        self._raw_get_real = lambda c, vr, n, val: get_f64(c, vr, n, val, n)
+        self._raw_get_integer = lambda c, vr, n, val: get_i32(c, vr, n, val, n)
+        # fmi3DoStep's outputs (event handling needed, terminate, early return, last successful
+        # time): this FMU has no events and never returns early (modelDescription.xml)
+        flags = [pointer(c_bool()) for _ in range(3)]
+        last = pointer(c_double())
+        self._raw_do_step = lambda c, t, h, no_prior: step(c, t, h, no_prior, *flags, last)
+        # FMI 3.0 has no input derivatives: inputs are held over a step, which is what zero
+        # derivatives mean in FMI 2.0 (set_input_derivatives refuses any other value)
+        self._raw_set_der = lambda c, vr, n, order, val: 0
+        self._true = c_bool(True)
+        self._t_c, self._h_c = c_double(), c_double()
+
     # -- logging and errors ------------------------------------------------------------------
 
-    def _on_log(self, env, instance, status, category, message):
-        msg = (message.decode("utf-8", "replace") if message else "").replace("%%", "%")
+    def _on_log2(self, env, instance, status, category, message):
+        # the FMU escapes '%' as '%%' for FMI 2.0's printf-style logger
+        self._record(status, category, (message.decode("utf-8", "replace") if message else "").replace("%%", "%"))
+
+    def _on_log3(self, env, status, category, message):
+        self._record(status, category, message.decode("utf-8", "replace") if message else "")
+
+    def _record(self, status, category, msg: str):
         cat = category.decode("utf-8", "replace") if category else ""
         self.log.append((int(status), cat, msg))
-        if int(status) >= 1 and self._log_stream is not None:  # warnings and above
-            label = {1: "warning", 2: "discard", 3: "error", 4: "fatal"}.get(int(status), str(status))
-            self._log_stream.write(f"[{self.name}] {label}: {msg}\n")
+        if int(status) == 1:
+            self._pending.append(msg)
+
+    def _show_warnings(self):
+        """Shows the warnings received since the last call, each distinct message once."""
+        pending, self._pending = self._pending, []
+        for msg in pending:
+            if msg in self._shown:
+                continue
+            self._shown.add(msg)
+            if self._log_stream is not None:
+                self._log_stream.write(f"[{self.name}] warning: {msg}\n")
+            else:
+                # attributed to the FMU file (no Python source line to show) and kept in one
+                # registry, so that Python's default filter shows each message once per process,
+                # not once per instance or call site
+                warnings.warn_explicit(f"{self.name}: {msg}", FMUWarning, filename=str(self.path), lineno=0,
+                                       module=__name__, registry=_WARNING_REGISTRY)
+
+    def _with_messages(self, text: str, function: str) -> str:
+        """``text`` followed by the errors the FMU logged since the last FMIError (each one once,
+        without the function name the FMU starts it with: ``text`` has it)."""
+        new, self._reported = self.log[self._reported:], len(self.log)
+        self._show_warnings()
+        msgs = []
+        for s, _, m in new:
+            if s < 2:
+                continue
+            if m.startswith(function + ": "):
+                m = m[len(function) + 2:]
+            if m not in msgs:
+                msgs.append(m)
+        return f"{text}: {'; '.join(msgs)}" if msgs else text
 
     def _guard(self, call):
         from fmpy.fmi1 import FMICallException
 
         try:
-            return call()
+            result = call()
         except FMICallException as e:
             # fmpy's text is "fmi2DoStep failed with status 3 (error)."; the FMU's own message
             # (through the logger) says why
-            text = str(e).rstrip(".")
-            msgs = "; ".join(m for s, _, m in self.log[-5:] if s >= 2)
-            raise FMIError(f"{text}: {msgs}" if msgs else text) from e
+            raise FMIError(self._with_messages(str(e).rstrip("."), e.function)) from e
+        if self._pending:
+            self._show_warnings()
+        return result
 
     @staticmethod
     def _bind(dll, name):
         f = dll[name]
         f.argtypes = None
-        f.restype = c_int  # fmi2Status
+        f.restype = c_int  # fmi2Status / fmi3Status
         return f
+
+    def _check(self, function: str, status: int):
+        """A direct call returned ``status`` (not OK): shows its warnings if it is a Warning,
+        else raises the FMIError of a refused call."""
+        if status == 1:
+            self._show_warnings()
+            return
+        raise self._refused(function, status)
 
     def _refused(self, function: str, status: int) -> FMIError:
         """The FMIError of a direct call that returned ``status`` (not OK or Warning), with the
         FMU's own messages (through the logger), worded as ``_guard`` words fmpy's exceptions."""
         from fmpy.fmi1 import FMICallException
 
-        text = _status_text(function, status)
-        msgs = "; ".join(m for s, _, m in self.log[-5:] if s >= 2)
-        err = FMIError(f"{text}: {msgs}" if msgs else text)
+        if self._v3:
+            function = _FMI3_NAMES.get(function, function)
+        err = FMIError(self._with_messages(_status_text(function, status), function))
         err.__cause__ = FMICallException(function=function, status=status)
         return err
 
@@ -294,38 +452,40 @@ class DamperFMU:
         except KeyError:
             raise KeyError(f"{name!r} is not a variable of {self.path.name}") from None
 
+    # fmpy's setters and getters by kind, per FMI version
+    _SETTERS = {False: {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean"},
+                True: {"Real": "setFloat64", "Integer": "setInt32", "Boolean": "setBoolean"}}
+    _GETTERS = {False: {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean"},
+                True: {"Real": "getFloat64", "Integer": "getInt32", "Boolean": "getBoolean"}}
+    _CONVERT = {"Real": float, "Integer": int, "Boolean": bool}
+
     def set(self, values: Mapping):
-        """Sets variables by name with the setter of their type (Real, Integer, Boolean)."""
+        """Sets variables by name with the setter of their type (Real, Integer, Boolean; FMI 3.0:
+        Float64, Int32, Boolean)."""
         for name, value in values.items():
             var = self.variables.get(name)
             if var is None:
                 raise KeyError(f"{name!r} is not a variable of {self.path.name}")
-            r = var.valueReference
-            if var.type == "Real":
-                self._guard(lambda: self._fmu.setReal([r], [float(value)]))
-            elif var.type == "Integer":
-                self._guard(lambda: self._fmu.setInteger([r], [int(value)]))
-            elif var.type == "Boolean":
-                self._guard(lambda: self._fmu.setBoolean([r], [bool(value)]))
-            else:
-                raise TypeError(f"{name}: unsupported type {var.type}")
+            kind = variable_kind(var)
+            setter = getattr(self._fmu, self._SETTERS[self._v3][kind])
+            r, x = var.valueReference, self._CONVERT[kind](value)
+            self._guard(lambda: setter([r], [x]))
 
     def get(self, name: str):
-        var = self.variables[name]
+        var = self.variables.get(name)
+        if var is None:
+            raise KeyError(f"{name!r} is not a variable of {self.path.name}")
+        kind = variable_kind(var)
+        getter = getattr(self._fmu, self._GETTERS[self._v3][kind])
         r = var.valueReference
-        if var.type == "Real":
-            return self._guard(lambda: self._fmu.getReal([r]))[0]
-        if var.type == "Integer":
-            return self._guard(lambda: self._fmu.getInteger([r]))[0]
-        if var.type == "Boolean":
-            return bool(self._guard(lambda: self._fmu.getBoolean([r]))[0])
-        raise TypeError(f"{name}: unsupported type {var.type}")
+        return self._CONVERT[kind](self._guard(lambda: getter([r]))[0])
 
     # -- the fast path of a co-simulation step ----------------------------------------------------
     #
-    # Direct ctypes calls; a status other than fmi2OK = 0 and fmi2Warning = 1 (Discard, Error,
-    # Fatal, Pending, or a code outside the FMI 2.0 range) raises FMIError. A closed instance raises
-    # instead of calling the FMU.
+    # Direct ctypes calls; a status other than OK = 0 and Warning = 1 (Discard, Error, Fatal,
+    # Pending, or a code outside the FMI range; the codes are the same in FMI 2.0 and 3.0) raises
+    # FMIError, a Warning shows the FMU's warning. ``if status:`` costs the OK path one test. A
+    # closed instance raises instead of calling the FMU.
 
     def _cached_vr(self, name: str) -> int:
         """``value_reference(name)``, remembered."""
@@ -336,8 +496,8 @@ class DamperFMU:
 
     def _real_vr(self, name: str) -> int:
         var = self.variables.get(name)
-        if var is not None and var.type != "Real":
-            raise TypeError(f"{name} is a {var.type} variable, not a Real")
+        if var is not None and variable_kind(var) != "Real":
+            raise TypeError(f"{name} is a {variable_kind(var)} variable, not a Real")
         return self._cached_vr(name)
 
     def set_inputs(self, x: float, xdot: float, v: float = 0.0, F_measured: float | None = None,
@@ -368,29 +528,33 @@ class DamperFMU:
             iv[3] = F_measured
             n = 4
         status = self._raw_set_real(self._cc, vrs, self._sizes[n], iv)
-        if status > 1 or status < 0:
-            raise self._refused("fmi2SetReal", status)
+        if status:
+            self._check("fmi2SetReal", status)
 
     def set_input_derivatives(self, xddot: float = 0.0, vdot: float = 0.0):
-        """First-order input derivatives for the next step (d xdot/dt, dv/dt)."""
+        """First-order input derivatives for the next step (d xdot/dt, dv/dt). FMI 3.0 has no
+        input derivatives (inputs are held over a step): there only zeros are accepted."""
         if self._closed:
             raise self._closed_error()
+        if self._v3 and (xddot != 0.0 or vdot != 0.0):
+            raise FMIError(f"{self.path.name} is an FMI 3.0 FMU: FMI 3.0 has no input derivatives "
+                           "(inputs are held over a step); use the FMI 2.0 FMU to interpolate them")
         self._der_val[0] = xddot
         self._der_val[1] = vdot
         status = self._raw_set_der(self._cc, self._der_vr, self._sizes[2], self._der_order, self._der_val)
-        if status > 1 or status < 0:
-            raise self._refused("fmi2SetRealInputDerivatives", status)
+        if status:
+            self._check("fmi2SetRealInputDerivatives", status)
 
     def do_step(self, h: float, t: float | None = None):
-        """fmi2DoStep from ``t`` (default: the current time) over ``h``."""
+        """fmi2DoStep (fmi3DoStep) from ``t`` (default: the current time) over ``h``."""
         if self._closed:
             raise self._closed_error()
         t0 = self.time if t is None else t
         self._t_c.value = t0
         self._h_c.value = h
         status = self._raw_do_step(self._cc, self._t_c, self._h_c, self._true)
-        if status > 1 or status < 0:
-            raise self._refused("fmi2DoStep", status)
+        if status:
+            self._check("fmi2DoStep", status)
         self.time = t0 + h
 
     def _get_all(self):
@@ -398,8 +562,8 @@ class DamperFMU:
         if self._closed:
             raise self._closed_error()
         status = self._raw_get_real(self._cc, self._out_vr, self._sizes[len(OUTPUTS)], self._out_val)
-        if status > 1 or status < 0:
-            raise self._refused("fmi2GetReal", status)
+        if status:
+            self._check("fmi2GetReal", status)
 
     def outputs_array(self) -> np.ndarray:
         """All outputs, in the order of ``OUTPUTS``."""
@@ -421,8 +585,8 @@ class DamperFMU:
         vr = self._vr_cache.get(name)
         self._one_vr[0] = vr if vr is not None else self._cached_vr(name)
         status = self._raw_get_real(self._cc, self._one_vr, self._sizes[1], self._one_val)
-        if status > 1 or status < 0:
-            raise self._refused("fmi2GetReal", status)
+        if status:
+            self._check("fmi2GetReal", status)
         return self._one_val[0]
 
     def integer(self, name: str) -> int:
@@ -432,12 +596,12 @@ class DamperFMU:
         var = self.variables.get(name)
         if var is None:
             raise KeyError(f"{name!r} is not a variable of {self.path.name}")
-        if var.type != "Integer":
-            raise TypeError(f"{name} is a {var.type} variable, not an Integer")
+        if variable_kind(var) != "Integer":
+            raise TypeError(f"{name} is a {variable_kind(var)} variable, not an Integer")
         self._int_vr[0] = self._cached_vr(name)
         status = self._raw_get_integer(self._cc, self._int_vr, self._sizes[1], self._int_val)
-        if status > 1 or status < 0:
-            raise self._refused("fmi2GetInteger", status)
+        if status:
+            self._check("fmi2GetInteger", status)
         return int(self._int_val[0])
 
     def integer_getter(self, *names: str):
@@ -449,19 +613,19 @@ class DamperFMU:
             var = self.variables.get(x)
             if var is None:
                 raise KeyError(f"{x!r} is not a variable of {self.path.name}")
-            if var.type != "Integer":
-                raise TypeError(f"{x} is a {var.type} variable, not an Integer")
+            if variable_kind(var) != "Integer":
+                raise TypeError(f"{x} is a {variable_kind(var)} variable, not an Integer")
         n = len(names)
         vr = (c_uint * n)(*[self._cached_vr(x) for x in names])
         val = (c_int * n)()
-        raw, cc, cn, refused = self._raw_get_integer, self._cc, c_size_t(n), self._refused
+        raw, cc, cn, check = self._raw_get_integer, self._cc, c_size_t(n), self._check
 
         def get():
             if self._closed:
                 raise self._closed_error()
             status = raw(cc, vr, cn, val)
-            if status > 1 or status < 0:
-                raise refused("fmi2GetInteger", status)
+            if status:
+                check("fmi2GetInteger", status)
             return val[0] if n == 1 else tuple(val)
 
         get.__qualname__ = f"DamperFMU.integer_getter{names}"
@@ -477,14 +641,14 @@ class DamperFMU:
         n = len(names)
         vr = (c_uint * n)(*[self._real_vr(x) for x in names])
         val = (c_double * n)()
-        raw, cc, cn, refused = self._raw_get_real, self._cc, c_size_t(n), self._refused
+        raw, cc, cn, check = self._raw_get_real, self._cc, c_size_t(n), self._check
 
         def get():
             if self._closed:
                 raise self._closed_error()
             status = raw(cc, vr, cn, val)
-            if status > 1 or status < 0:
-                raise refused("fmi2GetReal", status)
+            if status:
+                check("fmi2GetReal", status)
             return val[0] if n == 1 else tuple(val)
 
         get.__qualname__ = f"DamperFMU.getter{names}"
@@ -499,7 +663,7 @@ class DamperFMU:
         n = len(names)
         vr = (c_uint * n)(*[self._real_vr(x) for x in names])
         val = (c_double * n)()
-        raw, cc, cn, refused = self._raw_set_real, self._cc, c_size_t(n), self._refused
+        raw, cc, cn, check = self._raw_set_real, self._cc, c_size_t(n), self._check
 
         if n == 1:
             def set_(a):
@@ -507,8 +671,8 @@ class DamperFMU:
                     raise self._closed_error()
                 val[0] = a
                 status = raw(cc, vr, cn, val)
-                if status > 1 or status < 0:
-                    raise refused("fmi2SetReal", status)
+                if status:
+                    check("fmi2SetReal", status)
         elif n == 2:
             def set_(a, b):
                 if self._closed:
@@ -516,8 +680,8 @@ class DamperFMU:
                 val[0] = a
                 val[1] = b
                 status = raw(cc, vr, cn, val)
-                if status > 1 or status < 0:
-                    raise refused("fmi2SetReal", status)
+                if status:
+                    check("fmi2SetReal", status)
         else:
             def set_(*values):
                 if len(values) != n:
@@ -526,8 +690,8 @@ class DamperFMU:
                     raise self._closed_error()
                 val[:] = values
                 status = raw(cc, vr, cn, val)
-                if status > 1 or status < 0:
-                    raise refused("fmi2SetReal", status)
+                if status:
+                    check("fmi2SetReal", status)
 
         set_.__qualname__ = f"DamperFMU.setter{names}"
         return set_
@@ -551,7 +715,7 @@ class DamperFMU:
         nrows = rows.shape[0]
         base = rows.ctypes.data
         stride = rows.strides[0]
-        raw, cc, cm, refused = self._raw_get_real, self._cc, c_size_t(m), self._refused
+        raw, cc, cm, check = self._raw_get_real, self._cc, c_size_t(m), self._check
         dest = c_void_p()
 
         def write(k: int):
@@ -561,23 +725,25 @@ class DamperFMU:
                 raise self._closed_error()
             dest.value = base + k * stride
             status = raw(cc, vr, cm, dest)
-            if status > 1 or status < 0:
-                raise refused("fmi2GetReal", status)
+            if status:
+                check("fmi2GetReal", status)
 
         write.rows = rows  # keeps the memory alive
         return write
 
     # -- FMU state --------------------------------------------------------------------------
 
+    # (fmpy's FMU2Slave has the FMI 3.0 spellings getFMUState etc. as aliases)
+
     def get_state(self):
-        return self._guard(self._fmu.getFMUstate)
+        return self._guard(self._fmu.getFMUState)
 
     def set_state(self, state, time: float):
-        self._guard(lambda: self._fmu.setFMUstate(state))
+        self._guard(lambda: self._fmu.setFMUState(state))
         self.time = time
 
     def free_state(self, state):
-        self._guard(lambda: self._fmu.freeFMUstate(state))
+        self._guard(lambda: self._fmu.freeFMUState(state))
 
     # -- lifecycle ------------------------------------------------------------------------------
 
@@ -585,6 +751,8 @@ class DamperFMU:
         if self._closed:
             return
         self._closed = True
+        if self._fmu is None:
+            return
         if self._initialized:
             try:
                 self._fmu.terminate()

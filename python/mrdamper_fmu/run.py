@@ -187,21 +187,34 @@ def simulate(time, x, xdot, v=None, F_measured=None, F_desired=None, *,
     identifier), "bank" (the observer bank of docs/model.md §7) or "bw" (the Bouc-Wen bank of
     docs/model.md §8) sets the parameter ``identifier_model`` (1, 2 or 3); ``None`` leaves it to
     ``start_values`` (default: the FMU's start value, the paper's). An ``identifier_model`` in
-    ``start_values`` that disagrees with ``identifier`` is a ValueError.
+    ``start_values`` that disagrees with ``identifier`` is a ValueError. Each input is a scalar
+    (held) or has one value per point of ``time`` (otherwise a ValueError naming it). ``fmu`` may
+    be the FMI 2.0 or the FMI 3.0 FMU (the same outputs).
     Returns {"time", "x", "xdot", "v", "F_measured", "F_desired", "F", "F_hat", ...,
     "bw_theta_1", ..., "bw_selected", "u_hat", "d2F_hat_dv2", "v_inverse"} (``CSV_HEADER``) as
     float64 arrays of len(time).
     """
     start_values = with_identifier(start_values, identifier)
     t = np.asarray(time, dtype=np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"time must be a one-dimensional array of communication points (shape {t.shape})")
     n = len(t)
-    x = np.broadcast_to(np.asarray(x, dtype=np.float64), (n,))
-    xdot = np.broadcast_to(np.asarray(xdot, dtype=np.float64), (n,))
-    v = np.zeros(n) if v is None else np.broadcast_to(np.asarray(v, dtype=np.float64), (n,))
-    fm = np.zeros(n) if F_measured is None else np.broadcast_to(np.asarray(F_measured, dtype=np.float64), (n,))
-    fd = None if F_desired is None else np.broadcast_to(np.asarray(F_desired, dtype=np.float64), (n,))
     if n < 1:
         raise ValueError("empty time grid")
+    given = {"x": x, "xdot": xdot, "v": v, "F_measured": F_measured, "F_desired": F_desired}
+    arrays = {name: np.asarray(a, dtype=np.float64) for name, a in given.items() if a is not None}
+    # a scalar is held for the whole run; anything else must have one value per point of time
+    # (numpy's broadcast error would name neither the argument nor the lengths)
+    wrong = [f"{name} has {f'{a.shape[0]} values' if a.ndim == 1 else f'shape {a.shape}'}"
+             for name, a in arrays.items() if a.ndim != 0 and a.shape != (n,)]
+    if wrong:
+        raise ValueError(f"simulate(): time has {n} points, but {', '.join(wrong)} "
+                         "(each input is a scalar or one value per point of time)")
+    arrays = {name: np.broadcast_to(a, (n,)) for name, a in arrays.items()}
+    x, xdot = arrays["x"], arrays["xdot"]
+    v = arrays.get("v", np.zeros(n))
+    fm = arrays.get("F_measured", np.zeros(n))
+    fd = arrays.get("F_desired")
     if n > 1 and not np.all(np.diff(t) > 0):
         raise ValueError("time must be strictly increasing")
     with DamperFMU(fmu, start_values, start_time=float(t[0]),
