@@ -426,3 +426,58 @@ def test_run_paper_exp1_prints_every_identifier(fmu_path, paper_run, capsys):
         assert "c   = " + " / ".join(f"{rec['post_yield_damping'][v]:.1f}" for v in RVOLTS) + " N s/m" in text
         assert f"k   = {rec['stiffness']:.1f} N/m" in text and f"f0 = {rec['force_offset']:.2f} N" in text
     assert f"reported model rho = {r['bw']['exp1']['bw_rho']:g} m/(N s)" in text
+
+
+# -- scripts/paper checks its arguments before the set-up and the builds ------------------------
+
+
+def _script_tree(tmp_path) -> Path:
+    """A copy of scripts/paper with the two files it reads its choices from, and a scripts/setup
+    that only records that it was reached: the script can run here without setting up or building
+    anything, whatever it does (before the argument check, it went straight to the set-up)."""
+    for rel in ("scripts/paper", "python/mrdamper_fmu/presets.py", "examples/run_paper_exp1.py"):
+        dst = tmp_path / rel
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        dst.write_bytes((ROOT / rel).read_bytes())
+        dst.chmod(0o755)
+    setup = tmp_path / "scripts" / "setup"
+    setup.write_text('#!/usr/bin/env bash\necho "setup reached: $*" >> "$(dirname "$0")/setup.log"\nexit 42\n')
+    setup.chmod(0o755)
+    return tmp_path
+
+
+def _run_script(tree: Path, *args) -> tuple[subprocess.CompletedProcess, str]:
+    done = subprocess.run([str(tree / "scripts" / "paper"), *args], capture_output=True, text=True, timeout=60)
+    log = tree / "scripts" / "setup.log"
+    return done, log.read_text() if log.exists() else ""
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (["--preset", "foo"], "argument --preset: invalid choice: 'foo'"),
+    (["--identifier", "lugre"], "argument --identifier: invalid choice: 'lugre'"),
+    (["--preset", "spencer1997", "--csv", "target/exp1.csv"], "--csv needs a single --preset and a single --identifier"),
+    (["--no-such-option"], "unrecognized arguments: --no-such-option"),
+])
+def test_scripts_paper_refuses_bad_arguments_before_setting_up(tmp_path, args, culprit):
+    tree = _script_tree(tmp_path)
+    done, setup = _run_script(tree, *args)
+    assert done.returncode == 2, (done.returncode, done.stdout, done.stderr)
+    assert setup == "", "scripts/setup ran before the arguments were checked"
+    assert done.stdout == ""
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("scripts/paper: error: ") and culprit in lines[0], done.stderr
+
+
+def test_scripts_paper_accepts_run_paper_exp1s_arguments(tmp_path):
+    """Valid arguments (every preset and identifier run_paper_exp1.py knows) pass the check and
+    the script goes on to the set-up (here the stub, which stops it); --help stops before it."""
+    tree = _script_tree(tmp_path)
+    for args in ([], ["--preset", "alvarez2002", "--identifier", "bw"], ["--preset=spencer1997"],
+                 ["--identifier", "bank", "--preset", "spencer1997", "--csv", "x.csv", "--fmu", "a.fmu"]):
+        (tree / "scripts" / "setup.log").unlink(missing_ok=True)
+        done, setup = _run_script(tree, *args)
+        assert done.returncode == 42 and setup == "setup reached: \n", (args, done.returncode, done.stderr)
+        assert "error" not in done.stderr, done.stderr
+    (tree / "scripts" / "setup.log").unlink()
+    done, setup = _run_script(tree, "--help")
+    assert done.returncode == 0 and setup == "" and "--preset" in done.stdout, (done.returncode, done.stderr)
