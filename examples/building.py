@@ -18,9 +18,12 @@ integration of M, C, K; halving the step changes the peaks by less than the stat
 The stored numbers are rounded to 6 significant digits (round-off-level check values to 2), so the
 outputs are byte-identical from run to run and do not change with the last bits of a rebuilt FMU.
 
-Writes OUT_DIR/building.json, building.md and the figures building_*.png (default OUT_DIR: docs/).
+Writes OUT_DIR/building.json, building.md and the figures building_*.png. docs/ is written only
+by the documented regeneration, the default options (--fmu and --quiet change nothing in the
+files); any other option writes to target/building/ unless --out-dir names a directory, and
+--out-dir inside docs/ with such an option is refused.
 
-    python examples/building.py                   # the whole record (10.7 s at 1/5 scale)
+    python examples/building.py --quiet           # the whole record (10.7 s at 1/5 scale), into docs/
     python examples/building.py --duration 2 --out-dir /tmp/b   # a short run (CI)
 """
 
@@ -97,6 +100,38 @@ TOLERANCES = {
     "switching": {"displacement": 0.03, "drift": 0.03, "acceleration": 0.05, "damper_force": 0.03},
 }
 SWITCHING = ("semi-active", "semi-active-bank", "semi-active-bw", "clipped-optimal")
+
+
+DOCS = ROOT / "docs"
+DEFAULT_OUT = ROOT / "target" / "building"
+# Options that do not change what is written (which build runs, progress bars) and the output
+# location itself.
+NEUTRAL_OPTIONS = {"fmu", "quiet", "out_dir"}
+REGENERATION = "`.venv/bin/python examples/building.py --quiet`"
+
+
+def _inside(path: Path, directory: Path) -> bool:
+    p, d = path.resolve(), directory.resolve()
+    return p == d or p.is_relative_to(d)
+
+
+def output_dir(ap: argparse.ArgumentParser, args) -> Path:
+    """Where the files go: docs/ for the documented regeneration (the default options), else
+    --out-dir or target/building/. The committed docs/ must only ever hold the full default run
+    (the README quotes it); a short or partial run there would silently replace it."""
+    changed = [f"--{k.replace('_', '-')}" for k, v in vars(args).items()
+               if k not in NEUTRAL_OPTIONS and v != ap.get_default(k)]
+    for what, path in (("--out-dir", args.out_dir), ("--json", args.json)):
+        if changed and path is not None and _inside(path, DOCS):
+            ap.error(f"{what} {path} is inside docs/, which holds the default run only (written by "
+                     f"{REGENERATION}); with {', '.join(changed)} choose a directory outside docs/")
+    if args.out_dir is not None:
+        return args.out_dir
+    if not changed:
+        return DOCS
+    print(f"non-default options ({', '.join(changed)}): writing to {DEFAULT_OUT} (docs/ holds the default "
+          f"run only, written by {REGENERATION}; --out-dir DIR to choose)")
+    return DEFAULT_OUT
 
 
 def run_cases(cases, gm, frame, dt, duration, fmu, v_max, progress, force_factor=1.0):
@@ -772,11 +807,12 @@ def markdown(res: dict) -> str:
     return "\n".join(L)
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", type=Path, default=None, help="MRDamper.fmu (default target/fmu/MRDamper.fmu)")
-    ap.add_argument("--out-dir", type=Path, default=ROOT / "docs")
+    ap.add_argument("--out-dir", type=Path, default=None,
+                    help="where the results go (default: docs/ with the default options, else target/building/)")
     ap.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the whole scaled record)")
     ap.add_argument("--dt", type=float, default=2.5e-4, help="OpenSees and communication step, s (default 0.00025)")
     ap.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
@@ -791,7 +827,14 @@ def main(argv=None) -> int:
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--json", type=Path, default=None, help="results JSON (default OUT_DIR/building.json)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = parser()
     args = ap.parse_args(argv)
+    # decided before the runs (minutes), so that a refused --out-dir costs nothing
+    out = output_dir(ap, args)
 
     fmu = mr.require_fmu(args.fmu)
     progress = False if args.quiet else None
@@ -878,7 +921,6 @@ def main(argv=None) -> int:
         for case, v in c["step_halving"]["cases"].items():
             print(f"check step halving {case}: " + ", ".join(f"{k} {100 * x:.2f} %" for k, x in v["max_relative_change"].items())
                   + f" ({'pass' if v['passed'] else 'FAIL'})")
-    out = args.out_dir
     out.mkdir(parents=True, exist_ok=True)
     jpath = args.json or out / "building.json"
     res = round_sig(res)

@@ -25,10 +25,11 @@ target (F_hat + F_error at row i + 1) is the force of row i. The window selects 
         [--noise 0.02] [--out-dir target/noise_study | --write-docs] [--quick] [--quiet]
         [--scenario paper-exp1|broadband] [--preset NAME] [--identifier paper|bank|bw]
 
-Writes noise.json and noise.md to ``--out-dir`` (default target/noise_study/); with
-``--write-docs``, docs/noise.json and docs/noise.md. The full study (about 25 s) also runs each
-noise record alone (F only, ẋ only). ``--quick``: experiment 1 of spencer1997 only (the study's
-target case), all three identifiers, full length, no F-only/ẋ-only runs (about 5 s).
+Writes noise.json and noise.md to ``--out-dir`` (default target/noise_study/, never inside docs/);
+with ``--write-docs`` (the full study with the default seed and noise only), docs/noise.json and
+docs/noise.md. The full study (about 25 s) also runs each noise record alone (F only, ẋ only).
+``--quick``: experiment 1 of spencer1997 only (the study's target case), all three identifiers,
+full length, no F-only/ẋ-only runs (about 5 s).
 """
 
 from __future__ import annotations
@@ -470,6 +471,11 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--write-docs writes to docs/: drop --out-dir")
     if args.write_docs and (args.quick or args.scenario or args.preset or args.identifier):
         ap.error("--write-docs is for the full study: drop --quick/--scenario/--preset/--identifier")
+    if args.write_docs and (args.seed != DEFAULT_SEED or args.noise != DEFAULT_NOISE):
+        # docs/noise.md states the default seed and noise level (the README quotes its numbers)
+        ap.error("--write-docs is for the default seed and noise: drop --seed/--noise (or use --out-dir)")
+    if args.out_dir is not None and args.out_dir.resolve().is_relative_to(DOCS.resolve()):
+        ap.error("docs/ is written only by --write-docs (the full default study): choose an --out-dir outside docs/")
     if not (0.0 <= args.noise < 1.0):
         ap.error("--noise must be in [0, 1)")
     if not args.cli.is_file():

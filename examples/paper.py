@@ -10,7 +10,7 @@ For each plant preset (alvarez2002, spencer1997) and identifier (paper, bank, bw
   for the Bouc-Wen bank; identification off), x = 1.5 sin(5πt) cm at 0.75, 1.5, 2.25 V (4 s
   each, one continuous run);
   the broadband scenario (five sines, voltage steps, 20 s, identification on; docs/results.md).
-Writes to --out-dir (default docs/): the figures equivalent to the paper's Figs. 2-6 per preset
+Writes to --out-dir: the figures equivalent to the paper's Figs. 2-6 per preset
 (paper_<preset>_fig2_force.png ... fig6_force_velocity.png, all identifiers in each; Fig. 3 as
 paper_<preset>_fig3_theta.png for the paper's θ̂, paper_<preset>_fig3_bank_recovered.png for
 the bank and paper_<preset>_fig3_bw_recovered.png for the Bouc-Wen bank), paper_recovered.png
@@ -19,8 +19,12 @@ numbers in results.json and results.md (rounded to 7 significant digits: the fil
 bytes run to run). When the reference CLI (target/release/mrdamper) is there, the same runs go
 through it and its numbers are recorded next to the FMU's (they must agree).
 
-    python examples/paper.py                       # both presets, all identifiers, into docs/
-    python examples/paper.py --presets spencer1997 --identifiers bank bw --no-figures
+docs/ is written only by the documented regeneration: the default options (--fmu, --cli and
+--quiet change nothing in the files). Any other option writes to target/paper/ unless --out-dir
+names a directory; --out-dir inside docs/ with such an option is refused.
+
+    python examples/paper.py --fmu target/fmu/MRDamper.fmu --quiet   # the regeneration, into docs/
+    python examples/paper.py --presets spencer1997 --identifiers bank bw --no-figures   # target/paper/
 """
 
 from __future__ import annotations
@@ -395,16 +399,48 @@ def markdown(results: dict) -> str:
     return "\n".join(lines)
 
 
+DOCS = ROOT / "docs"
+DEFAULT_OUT = ROOT / "target" / "paper"
+# Options that do not change what is written: which build runs (its numbers are checked against
+# the committed ones by the tests) and progress bars; and the output location itself.
+NEUTRAL_OPTIONS = {"fmu", "cli", "quiet", "out_dir"}
+REGENERATION = "`.venv/bin/python examples/paper.py --fmu target/fmu/MRDamper.fmu --quiet` (scripts/paper)"
+
+
+def _inside(path: Path, directory: Path) -> bool:
+    p, d = path.resolve(), directory.resolve()
+    return p == d or p.is_relative_to(d)
+
+
+def output_dir(ap: argparse.ArgumentParser, args) -> Path:
+    """Where the files go: docs/ for the documented regeneration (the default options), else
+    --out-dir or target/paper/. The committed docs/ must only ever hold the default run."""
+    changed = [f"--{k.replace('_', '-')}" for k, v in vars(args).items()
+               if k not in NEUTRAL_OPTIONS and v != ap.get_default(k)]
+    for what, path in (("--out-dir", args.out_dir), ("--json", args.json)):
+        if changed and path is not None and _inside(path, DOCS):
+            ap.error(f"{what} {path} is inside docs/, which holds the default run only (written by "
+                     f"{REGENERATION}); with {', '.join(changed)} choose a directory outside docs/")
+    if args.out_dir is not None:
+        return args.out_dir
+    if not changed:
+        return DOCS
+    print(f"non-default options ({', '.join(changed)}): writing to {DEFAULT_OUT} (docs/ holds the default "
+          f"run only, written by {REGENERATION}; --out-dir DIR to choose)")
+    return DEFAULT_OUT
+
+
 def find_cli() -> Path | None:
     p = ROOT / "target" / "release" / "mrdamper"
     return p if p.is_file() else None
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", type=Path, default=None, help="MRDamper.fmu (default: target/fmu/MRDamper.fmu or $MRDAMPER_FMU)")
-    ap.add_argument("--out-dir", type=Path, default=ROOT / "docs", help="where figures and tables go (default docs/)")
+    ap.add_argument("--out-dir", type=Path, default=None,
+                    help="where figures and tables go (default: docs/ with the default options, else target/paper/)")
     ap.add_argument("--presets", nargs="+", default=list(mr.PRESET_NAMES), choices=list(mr.PRESET_NAMES))
     ap.add_argument("--identifiers", nargs="+", default=list(mr.IDENTIFIER_NAMES), choices=list(mr.IDENTIFIER_NAMES),
                     help="identifier models (default: paper bank bw)")
@@ -414,11 +450,16 @@ def main(argv=None) -> int:
     ap.add_argument("--no-figures", action="store_true", help="numbers only")
     ap.add_argument("--json", type=Path, default=None, help="results JSON (default OUT_DIR/results.json)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = parser()
     args = ap.parse_args(argv)
+    out = output_dir(ap, args)
 
     fmu = mr.require_fmu(args.fmu)
     cli = None if args.no_core else (args.cli or find_cli())
-    out = args.out_dir
     out.mkdir(parents=True, exist_ok=True)
     progress = False if args.quiet else None
     idents = [i for i in mr.IDENTIFIER_NAMES if i in args.identifiers]

@@ -727,3 +727,85 @@ def test_committed_building_results_are_a_full_run():
     assert p["semi-active-bw"]["identifier_nrmse"] <= 0.10 and res["bw_requirements"]["bw_nrmse"]["met"]
     assert all(r["finite"] for r in res["robustness"]["rows"])
     assert all(r["duration_s"] > 7.9 for r in res["robustness"]["rows"])  # whole records
+
+
+# -- docs/ is written only by the documented regeneration ---------------------------------------
+
+BUILDING_DOCS = ("building.json", "building.md", "building_peaks.png", "building_histories.png",
+                 "building_identified.png", "building_damper.png")
+
+
+def _load_building():
+    spec = importlib.util.spec_from_file_location("example_building_out", ROOT / "examples" / "building.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _fake_repository(mod, tmp_path, monkeypatch) -> Path:
+    """The example pointed at a copy of the repository's docs/ (its ROOT, and the paths made of
+    it): whatever it writes, the committed docs/ stay as they are."""
+    fake = tmp_path / "repo"
+    (fake / "docs").mkdir(parents=True)
+    for name in BUILDING_DOCS:
+        (fake / "docs" / name).write_bytes((ROOT / "docs" / name).read_bytes())
+    monkeypatch.setattr(mod, "ROOT", fake)
+    monkeypatch.setattr(mod, "DOCS", fake / "docs", raising=False)
+    monkeypatch.setattr(mod, "DEFAULT_OUT", fake / "target" / "building", raising=False)
+    return fake
+
+
+def _snapshot(d: Path) -> dict:
+    """The building files of ``d`` (modification time and bytes); other engineers' docs may change."""
+    return {name: ((d / name).stat().st_mtime_ns, (d / name).read_bytes()) for name in BUILDING_DOCS}
+
+
+# a short run with the figures: one passive case, no extra studies (about 2 s)
+SHORT = ["--duration", "0.3", "--cases", "passive-on", "--no-checks", "--no-scan", "--no-robustness", "--quiet"]
+
+
+def test_a_non_default_run_does_not_overwrite_docs(fmu_path, tmp_path, monkeypatch, capsys):
+    """`building.py --duration ... --no-checks` used to replace the committed docs/building.* and
+    PNGs without a word: now it writes to target/building/ (saying so) or to --out-dir, and
+    --out-dir inside docs/ is refused before anything runs."""
+    mod = _load_building()
+    fake = _fake_repository(mod, tmp_path, monkeypatch)
+    docs_before = _snapshot(fake / "docs")
+    real_before = _snapshot(ROOT / "docs")
+
+    assert mod.main(["--fmu", str(fmu_path), *SHORT]) == 0
+    said = capsys.readouterr().out
+    assert "writing to" in said and "--duration" in said and "docs/" in said, said
+    written = fake / "target" / "building"
+    assert sorted(p.name for p in written.iterdir()) == sorted(BUILDING_DOCS)
+    assert json.loads((written / "building.json").read_text())["duration_s"] == pytest.approx(0.3)
+
+    out = tmp_path / "out"
+    assert mod.main(["--fmu", str(fmu_path), *SHORT, "--out-dir", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(BUILDING_DOCS)
+
+    for bad in (["--out-dir", str(fake / "docs")], ["--out-dir", str(fake / "docs" / "sub")],
+                ["--json", str(fake / "docs" / "building.json")]):
+        with pytest.raises(SystemExit) as e:
+            mod.main(["--fmu", str(fmu_path), *SHORT, *bad])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert "inside docs/" in err and "--duration" in err, err
+    assert not (fake / "docs" / "sub").exists()
+    assert _snapshot(fake / "docs") == docs_before
+    assert _snapshot(ROOT / "docs") == real_before
+
+
+def test_only_the_default_options_mean_docs():
+    """The documented regeneration (README, `building.py --quiet`) still writes docs/; each other
+    option that changes the results does not."""
+    mod = _load_building()
+    ap = mod.parser()
+    for args in ([], ["--quiet"], ["--fmu", "other/MRDamper.fmu", "--quiet"]):
+        assert mod.output_dir(ap, ap.parse_args(args)) == mod.DOCS == ROOT / "docs", args
+    for args in (["--duration", "1"], ["--no-checks"], ["--no-scan"], ["--no-robustness"], ["--no-figures"],
+                 ["--cases", "passive-on"], ["--amplitude", "2"], ["--dt", "0.0005"], ["--v-max", "2"],
+                 ["--component", "270"], ["--time-scale", "1"], ["--json", "/tmp/b.json"]):
+        assert mod.output_dir(ap, ap.parse_args(args)) == ROOT / "target" / "building", args
+    assert mod.output_dir(ap, ap.parse_args(["--duration", "1", "--out-dir", "/tmp/b"])) == Path("/tmp/b")
+    assert mod.output_dir(ap, ap.parse_args(["--out-dir", str(ROOT / "docs")])) == ROOT / "docs"

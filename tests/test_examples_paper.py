@@ -481,3 +481,78 @@ def test_scripts_paper_accepts_run_paper_exp1s_arguments(tmp_path):
     (tree / "scripts" / "setup.log").unlink()
     done, setup = _run_script(tree, "--help")
     assert done.returncode == 0 and setup == "" and "--preset" in done.stdout, (done.returncode, done.stderr)
+
+
+# -- docs/ is written only by the documented regeneration ---------------------------------------
+
+
+def _paper_docs() -> list[str]:
+    return ["results.json", "results.md", *_load_example("paper").figure_names(mr.PRESET_NAMES, IDENTIFIERS)]
+
+
+def _snapshot(d: Path, names) -> dict:
+    return {n: ((d / n).stat().st_mtime_ns, (d / n).read_bytes()) for n in names}
+
+
+def test_a_non_default_paper_run_does_not_overwrite_docs(fmu_path, tmp_path, monkeypatch, capsys):
+    """examples/paper.py with options of its own (one preset, one identifier, no core) wrote its
+    partial results.md and figures into docs/: now into target/paper/ (saying so) or --out-dir,
+    and --out-dir or --json inside docs/ is refused before anything runs. The example points at a
+    copy of docs/ here (its ROOT and the paths made of it), so the committed files stay as they are."""
+    paper = _load_example("paper")
+    names = _paper_docs()
+    fake = tmp_path / "repo"
+    (fake / "docs").mkdir(parents=True)
+    for n in names:
+        (fake / "docs" / n).write_bytes((ROOT / "docs" / n).read_bytes())
+    monkeypatch.setattr(paper, "ROOT", fake)
+    monkeypatch.setattr(paper, "DOCS", fake / "docs", raising=False)
+    monkeypatch.setattr(paper, "DEFAULT_OUT", fake / "target" / "paper", raising=False)
+    docs_before, real_before = _snapshot(fake / "docs", names), _snapshot(ROOT / "docs", names)
+    short = ["--fmu", str(fmu_path), "--presets", "spencer1997", "--identifiers", "paper", "--no-core", "--quiet"]
+
+    assert paper.main(short) == 0
+    said = capsys.readouterr().out
+    assert "writing to" in said and "--presets" in said and "--no-core" in said, said
+    written = fake / "target" / "paper"
+    expected = ["results.json", "results.md", *paper.figure_names(["spencer1997"], ["paper"])]
+    assert sorted(p.name for p in written.iterdir()) == sorted(expected)
+    assert json.loads((written / "results.json").read_text())["identifiers"] == ["paper"]
+
+    for bad in (["--out-dir", str(fake / "docs")], ["--json", str(fake / "docs" / "results.json")]):
+        with pytest.raises(SystemExit) as e:
+            paper.main([*short, *bad])
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert "inside docs/" in err and "--presets" in err, err
+    assert _snapshot(fake / "docs", names) == docs_before
+    assert _snapshot(ROOT / "docs", names) == real_before
+
+
+def test_only_the_default_paper_options_mean_docs():
+    """The documented regeneration (scripts/paper: `paper.py --fmu target/fmu/MRDamper.fmu
+    --quiet`) still writes docs/; every option that changes the results does not."""
+    paper = _load_example("paper")
+    ap = paper.parser()
+    for args in ([], ["--fmu", "target/fmu/MRDamper.fmu", "--quiet"], ["--cli", "target/release/mrdamper"],
+                 ["--presets", *mr.PRESET_NAMES], ["--step", "0.001"]):
+        assert paper.output_dir(ap, ap.parse_args(args)) == paper.DOCS == ROOT / "docs", args
+    for args in (["--presets", "spencer1997"], ["--identifiers", "bank"], ["--step", "0.002"], ["--no-core"],
+                 ["--no-figures"], ["--json", "/tmp/r.json"]):
+        assert paper.output_dir(ap, ap.parse_args(args)) == ROOT / "target" / "paper", args
+    assert paper.output_dir(ap, ap.parse_args(["--no-core", "--out-dir", "/tmp/p"])) == Path("/tmp/p")
+
+
+def test_noise_study_never_writes_docs_but_by_write_docs(cli_path, tmp_path, monkeypatch):
+    """docs/noise.* hold the full default study: --out-dir inside docs/, or --write-docs with
+    another seed or noise level, are refused before anything runs (docs/ is a stand-in here)."""
+    ns = _load_example("noise_study")
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    monkeypatch.setattr(ns, "DOCS", docs)
+    for args in (["--out-dir", str(docs)], ["--quick", "--out-dir", str(docs / "x")],
+                 ["--write-docs", "--seed", "3"], ["--write-docs", "--noise", "0.05"]):
+        with pytest.raises(SystemExit) as e:
+            ns.main(["--cli", str(cli_path), "--quiet", *args])
+        assert e.value.code == 2, args
+    assert list(docs.iterdir()) == []

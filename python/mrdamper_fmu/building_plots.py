@@ -73,11 +73,13 @@ def fig_building_histories(runs: Mapping[str, Mapping], zoom=VOLTAGE_ZOOM):
     axes[0].legend(loc="upper right", ncols=len(runs), fontsize=7)
     zf.set_ylabel("damper force [N]")
     zf.set_title(f"zoom {zoom[0]:g}-{zoom[1]:g} s: damper force F and desired force f_d (controlled cases)", fontsize=9)
-    zf.legend(loc="upper right", ncols=3, fontsize=7)
+    if zf.get_legend_handles_labels()[0]:  # empty without controlled cases (a partial run)
+        zf.legend(loc="upper right", ncols=3, fontsize=7)
     zv.set_ylabel("command v [V]")
     zv.set_xlabel("time [s]")
     zv.set_title("command voltage (held over each 1 ms control period)", fontsize=9)
-    zv.legend(loc="upper right", ncols=3, fontsize=7)
+    if zv.get_legend_handles_labels()[0]:
+        zv.legend(loc="upper right", ncols=3, fontsize=7)
     fig.suptitle("Time histories (El Centro N-S, 1/5 time scale)", fontsize=10)
     return fig
 
