@@ -556,3 +556,38 @@ def test_noise_study_never_writes_docs_but_by_write_docs(cli_path, tmp_path, mon
             ns.main(["--cli", str(cli_path), "--quiet", *args])
         assert e.value.code == 2, args
     assert list(docs.iterdir()) == []
+
+
+def test_overview_panel_titles_stand_apart(fmu_path):
+    """paper_overview.png (the README's figure): each panel's title is clearly apart from its
+    neighbours' (a gap of at least 40 % of a panel's width), not one line running into the next,
+    as the one-line exp. 2 titles did (a gap of a third of a panel)."""
+    from mrdamper_fmu import plots
+
+    runs = {}
+    for preset in mr.PRESET_NAMES:
+        runs[preset] = {}
+        for ident in IDENTIFIERS:
+            e1 = mr.run_paper_exp1(preset, fmu=fmu_path, identifier=ident, progress=False)
+            theta = {"paper": mr.final_theta, "bank": mr.final_bank_theta, "bw": mr.final_bw_theta}[ident](e1)
+            rho = mr.final_bw_rho(e1) if ident == "bw" else None
+            e2 = mr.run_paper_exp2(preset, theta, fmu=fmu_path, identifier=ident, rho=rho, progress=False)
+            runs[preset][ident] = {"exp1": e1, "exp2": e2}
+    fig = plots.fig_overview(runs)
+    fig.set_dpi(100)  # that of plots.save
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    axes = [a for a in fig.axes if a.get_title()]
+    assert len(axes) == 2 * (2 + len(IDENTIFIERS))
+    rows: dict = {}
+    for a in axes:
+        rows.setdefault(round(a.get_position().y0, 3), []).append(a)
+    for row in rows.values():
+        row.sort(key=lambda a: a.get_position().x0)
+        for left, right in zip(row, row[1:]):
+            gap = right.title.get_window_extent(renderer).x0 - left.title.get_window_extent(renderer).x1
+            width = right.get_window_extent(renderer).width
+            assert gap >= 0.4 * width, (left.get_title(), right.get_title(), gap, width)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)

@@ -573,7 +573,8 @@ def fig_overview(runs: Mapping[str, object]):
                         for v, c, e in zip(EXP2_VOLTAGES, VOLT_COLORS, errs)]
             a.legend(handles=handles, loc="lower right", fontsize=7)
             a.set_xlabel("velocity ẋ [cm/s]")
-            a.set_title(f"{preset}: exp. 2, F vs ẋ, {NAME.get(ident, ident)}", fontsize=9)
+            # two lines: on one, the titles of neighbouring panels ran into each other
+            a.set_title(f"{preset}: exp. 2, F vs ẋ\n{NAME.get(ident, ident)}", fontsize=9)
         a = axes[row, ncols - 1]
         cats = ["exp. 1", *(f"exp. 2\n{v:g} V" for v in EXP2_VOLTAGES), "broad-\nband"]
         width = 0.8 / max(len(per), 1)
