@@ -12,7 +12,9 @@ import sys
 import time
 from pathlib import Path
 
+import dask.distributed  # noqa: F401 (the sweep's dependencies: a missing one fails here, at collection)
 import numpy as np
+import pyarrow  # noqa: F401
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,8 +22,6 @@ try:
     import mrdamper_fmu  # noqa: F401
 except ModuleNotFoundError:
     sys.path.insert(0, str(ROOT / "python"))
-pytest.importorskip("dask.distributed")
-pytest.importorskip("pyarrow")
 
 from mrdamper_fmu import sweep as sw  # noqa: E402
 from mrdamper_fmu import synthetic  # noqa: E402
@@ -225,8 +225,7 @@ def test_committed_report_matches_its_results(tmp_path):
 
 def test_console_script():
     exe = Path(sys.executable).parent / "mrdamper-sweep"
-    if not exe.exists():
-        pytest.skip("mrdamper-sweep not installed next to this interpreter")
+    assert exe.is_file(), f"{exe}: the console script is not installed next to this interpreter (scripts/setup)"
     p = subprocess.run([str(exe), "--help"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "--scheduler" in p.stdout and "RSN6_IMPVALL.I_I-ELC180-hor1" in p.stdout
 
