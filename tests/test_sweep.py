@@ -3,6 +3,7 @@ and the report; with 2 records × 2 intensities × 2 cases on the first seconds 
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import os
 import shutil
@@ -369,3 +370,25 @@ def test_progress_bar_interface(capsys):
     with Progress(10, "quiet", stream=io.StringIO()) as p:  # not a terminal: silent
         p.update(5)
     assert p._bar is None
+
+
+def test_report_and_common_do_not_import_the_sweep():
+    """sweep imports sweep_report, sweep_report and sweep_common import neither sweep nor (common) the report."""
+    def imported(module: str) -> set[str]:
+        tree = ast.parse((ROOT / "python" / "mrdamper_fmu" / f"{module}.py").read_text())
+        out = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                name = ("." * node.level) + (node.module or "")
+                out.add(name.replace("mrdamper_fmu.", ".") if name.startswith("mrdamper_fmu") else name)
+            elif isinstance(node, ast.Import):
+                out.update(a.name.replace("mrdamper_fmu.", ".") for a in node.names)
+        return out
+
+    assert ".sweep" not in imported("sweep_report") and ".sweep_common" in imported("sweep_report")
+    assert not {".sweep", ".sweep_report"} & imported("sweep_common")
+    assert ".sweep_report" in imported("sweep") and ".sweep_common" in imported("sweep")
+    p = subprocess.run([sys.executable, "-c", "import sys, mrdamper_fmu.sweep_report as r; "
+                        "print('mrdamper_fmu.sweep' in sys.modules)"], capture_output=True, text=True, cwd=ROOT,
+                       timeout=60)
+    assert p.stdout.strip() == "False", p.stdout + p.stderr

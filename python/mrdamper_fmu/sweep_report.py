@@ -31,6 +31,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .sweep_common import SETTINGS, case_order, read_results, record_order
+
 STORY_HEIGHT = 0.5  # m, assumed (see the module docstring)
 DRIFT_LIMITS_PCT = (0.2, 0.5, 1.0)  # % of the story height
 CASE_COLORS = {"uncontrolled": "0.45", "passive-off": "tab:blue", "passive-on": "tab:orange",
@@ -81,15 +83,10 @@ def fit_fragility(pga: Sequence[float], n: Sequence[int], k: Sequence[int]) -> d
 
 
 def _cases(df) -> list[str]:
-    from .sweep import CASES
-
-    present = set(df["case"])
-    return [c for c in CASES if c in present] + sorted(present - set(CASES))
+    return case_order(df["case"])
 
 
 def _records(df) -> list[str]:
-    from .sweep import record_order
-
     return record_order(df["record"])
 
 
@@ -342,7 +339,6 @@ def write_report(out_dir, drift_limits_pct: Sequence[float] = DRIFT_LIMITS_PCT,
                  story_height: float = STORY_HEIGHT) -> list[Path]:
     """Writes DIR/report.md, DIR/ida.png, DIR/ida_medians.png and DIR/fragility.png."""
     from .plots import save
-    from .sweep import SETTINGS, read_results
 
     out_dir = Path(out_dir)
     df = read_results(out_dir)
