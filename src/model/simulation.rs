@@ -9,7 +9,7 @@ use super::identify::paper::{
 use super::identify::{IdentifierModel, Running, Settings, SlidingValues, SteadyMap};
 use super::integrator::{Dopri5, IntegrationError, IntegratorStats};
 use super::params::{check, ParameterError, PlantParameters};
-use super::plant::{PlantState, VoltageRamp};
+use super::plant::{DecayMemo, PlantState, VoltageRamp};
 use super::plant_ode::{PlantObserverSegment, PlantSegment};
 use super::rosenbrock::{Rosenbrock4, StiffSystem};
 use serde::{Deserialize, Serialize};
@@ -601,6 +601,9 @@ pub struct Simulation {
     /// The Bouc-Wen bank's samples of the current step, and room for its rollback copy.
     #[serde(skip)]
     pending: Pending,
+    /// The voltage filter's e^(−η·τ) of the latest segments.
+    #[serde(skip)]
+    decay: DecayMemo,
 }
 
 /// What a step changes, but the banks' states: the per-step rollback copy. Serialized as if its
@@ -721,6 +724,7 @@ impl From<SimulationV2> for Simulation {
                 None => Running::Paper,
             },
             pending: Pending::default(),
+            decay: DecayMemo::default(),
         }
     }
 }
@@ -769,6 +773,7 @@ impl From<SimulationV1> for Simulation {
             run,
             model: Running::Paper,
             pending: Pending::default(),
+            decay: DecayMemo::default(),
         }
     }
 }
@@ -871,6 +876,7 @@ impl Simulation {
             run,
             model,
             pending,
+            decay: DecayMemo::default(),
         };
         sim.set_inputs(inputs)?;
         sim.run.plant = PlantState::initial(inputs.x);
@@ -1043,6 +1049,7 @@ impl Simulation {
     /// Steady-sliding yield force, post-yield damping, stiffness and offset of the running
     /// identifier's model at the latest sample's voltage as the model used it (v, or û for the
     /// Bouc-Wen bank; all 0 before the first sample).
+    #[inline(always)]
     pub fn recovered_sliding(&self) -> SlidingValues {
         let Some(v) = self.run.sample_voltage else {
             return SlidingValues::default();
@@ -1434,6 +1441,23 @@ impl Simulation {
             ForceSource::Measured => inputs.f_measured,
         };
         self.run.sample_voltage = Some(v);
+        if matches!(self.model, Running::BoucWen(_)) {
+            self.queue_sample(PendingSample {
+                t_sample,
+                x: inputs.x,
+                xdot: inputs.xdot,
+                v,
+                target,
+            });
+            return;
+        }
+        self.identify(t_sample, inputs.x, inputs.xdot, v, target);
+    }
+
+    /// The Bouc-Wen bank's sample, queued in `pending` (see [`PENDING_SAMPLES`]). Out of line:
+    /// the other identifiers' per-sample path stays as short as it was before this one.
+    #[inline(never)]
+    fn queue_sample(&mut self, sample: PendingSample) {
         if let Running::BoucWen(bw) = &self.model {
             let pending = &mut self.pending;
             if pending.count == PENDING_SAMPLES {
@@ -1449,17 +1473,9 @@ impl Simulation {
                 self.apply_pending();
             }
             let pending = &mut self.pending;
-            pending.samples[pending.count] = PendingSample {
-                t_sample,
-                x: inputs.x,
-                xdot: inputs.xdot,
-                v,
-                target,
-            };
+            pending.samples[pending.count] = sample;
             pending.count += 1;
-            return;
         }
-        self.identify(t_sample, inputs.x, inputs.xdot, v, target);
     }
 
     /// Applies the Bouc-Wen bank's waiting samples in order.
@@ -1593,7 +1609,7 @@ impl Simulation {
         // u is integrated with y and z inside the segment (an `exp` per stage cost a quarter
         // of a step), and replaced by the exact solution of Eq. (3) at the segment's end, so
         // its tolerance-sized error never accumulates.
-        self.run.plant.u = ramp.filtered(p.eta, self.run.plant.u, duration);
+        self.run.plant.u = ramp.filtered_with(p.eta, self.run.plant.u, duration, &mut self.decay);
         Ok(())
     }
 }

@@ -311,6 +311,7 @@ impl BankIdentifier {
     /// The recovered quantities of docs/model.md §7 at the voltage v, straight from θs: an
     /// observer term's θ_i/κ_j is θs_i·F_ref/r_i, r_i the references of its other factors
     /// (s_i = r_i/κ_j), so no rate enters (this is read on the per-step path).
+    #[inline(always)]
     pub fn recovered(&self, _settings: &BankSettings, v: f64) -> SlidingValues {
         use reference::{F, V, X, XDOT};
         let t = &self.theta_scaled;

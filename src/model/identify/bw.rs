@@ -172,18 +172,30 @@ impl BwSettings {
 /// s_i of one term (see [`BwSettings::scales`]).
 #[inline]
 pub fn scale(i: usize) -> f64 {
+    SCALES[i]
+}
+
+/// s_i of every term as a table: a recovered value or a physical θ̂ is a product and a division
+/// by a constant, not a branch per term (they are read at every step).
+const SCALES: [f64; TERMS] = {
     use reference::{U, X, XDOT};
     let q = [1.0, U, U * U];
-    if i < TERM_XDOT {
-        q[i % 3]
-    } else if i < TERM_X {
-        XDOT * q[i - TERM_XDOT]
-    } else if i == TERM_X {
-        X
-    } else {
-        1.0
+    let mut s = [1.0; TERMS];
+    let mut i = 0;
+    while i < TERMS {
+        s[i] = if i < TERM_XDOT {
+            q[i % 3]
+        } else if i < TERM_X {
+            XDOT * q[i - TERM_XDOT]
+        } else if i == TERM_X {
+            X
+        } else {
+            1.0
+        };
+        i += 1;
     }
-}
+    s
+};
 
 /// Rows of a stored covariance column: [`TERMS`] padded to a whole number of 4-wide vectors.
 pub const COVARIANCE_ROWS: usize = 24;
@@ -468,14 +480,15 @@ impl BwIdentifier {
     /// The recovered quantities of docs/model.md §8 of the reported model at the voltage v:
     /// F_y(v) = Σ_j (θ_{j,1} + θ_{j,û}·v + θ_{j,û²}·v²), c(v) = θ_ẋ + θ_{ẋû}·v + θ_{ẋû²}·v²,
     /// k = θ_x, f0 = θ_1 (in sustained sliding every w_j → ±1).
+    #[inline(always)]
     pub fn recovered(&self, v: f64) -> SlidingValues {
-        let theta = self.theta(self.reported);
-        let quadratic = |i: usize| theta[i] + v * (theta[i + 1] + v * theta[i + 2]);
+        let theta = |i: usize| self.theta_term(self.reported, i);
+        let quadratic = |i: usize| theta(i) + v * (theta(i + 1) + v * theta(i + 2));
         SlidingValues {
             yield_force: (0..OBSERVERS).map(|j| quadratic(3 * j)).sum(),
             post_yield_damping: quadratic(TERM_XDOT),
-            stiffness: theta[TERM_X],
-            force_offset: theta[TERM_ONE],
+            stiffness: theta(TERM_X),
+            force_offset: theta(TERM_ONE),
         }
     }
 

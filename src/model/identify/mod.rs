@@ -317,7 +317,9 @@ impl Running {
         }
     }
 
-    /// The sliding quantities of the running model at the voltage v.
+    /// The sliding quantities of the running model at the voltage v. Inlined: an FMU output
+    /// reads one of them, and the rest is then not computed.
+    #[inline(always)]
     pub fn sliding(&self, paper: &Identifier, settings: Settings, v: f64) -> SlidingValues {
         match self {
             Running::Paper => paper.sliding_limits(settings.shared, v),

@@ -120,9 +120,13 @@ pub fn is_consistent<const N: usize>(covariance: &SMatrix<f64, N, N>) -> bool {
 /// negative or above `information_max`·λ is refused too. Such a sample would shrink P along u by
 /// more than that factor at once, and the rounding of the rank-one update then leaves P
 /// indefinite (a 1e6 V spike through the Bouc-Wen bank's û² terms did). The rank-one
-/// term is r_i·r_j with r = q·√(f/d), q = P·u: exactly symmetric (a product commutes) and three
-/// operations per element, P_ij·f − r_i·r_j, where [`update`] needs four.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// term is r_i·r_j with r = q·√(f/d), q = P·u, and each element is one product and one fused
+/// multiply-add, fma(−r_i, r_j, P_ij·f), where [`update`] needs four operations. Still exactly
+/// symmetric: a fused multiply-add rounds the exact P_ij·f − r_i·r_j once, and r_i·r_j = r_j·r_i
+/// exactly. Every sum of products here is fused (`f64::mul_add`, exactly rounded by definition):
+/// the bits are the same on every target, the dispatched AVX2+FMA one (one instruction each)
+/// and the generic one (libm's `fma`, slower, for x86_64 processors from before 2013).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 pub fn update_padded<const N: usize, const R: usize>(
     theta: &mut SVector<f64, N>,
     columns: &mut [[f64; R]; N],
@@ -139,10 +143,10 @@ pub fn update_padded<const N: usize, const R: usize>(
     let mut q = [0.0; R];
     for (column, &uj) in p.iter().zip(&u) {
         for (qi, &pij) in q.iter_mut().zip(column) {
-            *qi += pij * uj;
+            *qi = pij.mul_add(uj, *qi);
         }
     }
-    let information: f64 = u.iter().zip(&q).map(|(a, b)| a * b).sum();
+    let information = u.iter().zip(&q).fold(0.0, |sum, (a, b)| a.mul_add(*b, sum));
     if !(information >= 0.0 && information <= information_max * lambda) {
         return false;
     }
@@ -152,18 +156,20 @@ pub fn update_padded<const N: usize, const R: usize>(
     // The new diagonal first: it decides the trace cap (folded into the factor f) and whether
     // the update is representable.
     let inverse_denominator = 1.0 / denominator;
-    let reduced: [f64; N] = std::array::from_fn(|i| p[i][i] - q[i] * q[i] * inverse_denominator);
-    let trace: f64 = reduced.iter().map(|r| r / lambda).sum();
+    let diagonal: [f64; N] = std::array::from_fn(|i| p[i][i]);
+    let reduced: [f64; N] =
+        std::array::from_fn(|i| diagonal[i] - q[i] * q[i] * inverse_denominator);
+    let trace = reduced.iter().sum::<f64>() / lambda;
     let factor = limits.factor(trace);
     let scale = (factor * inverse_denominator).sqrt();
     let r: [f64; R] = std::array::from_fn(|i| q[i] * scale);
-    // Representable: θ finite, and the new diagonal P_ii·f − r_i² finite and positive (before
-    // and after the cap), checked over whole arrays without branches.
-    let mut ok = scale.is_finite() && trace.is_finite();
+    // Representable: θ finite, and the new diagonal, as the update below stores it, finite and
+    // positive (before and after the cap), checked over whole arrays without branches (`&`).
+    let mut ok = scale.is_finite() & trace.is_finite();
     for i in 0..N {
-        let before_cap = reduced[i] / lambda;
-        let after = p[i][i] * factor - r[i] * r[i];
-        ok &= before_cap > 0.0 && after > 0.0 && after <= f64::MAX && next_theta[i].is_finite();
+        // P_ii − q_i²/d before the cap and λ (dividing by λ ∈ (0, 1] keeps its sign)
+        let after = (-r[i]).mul_add(r[i], diagonal[i] * factor);
+        ok &= (reduced[i] > 0.0) & (after > 0.0) & (after <= f64::MAX) & next_theta[i].is_finite();
     }
     if !ok {
         return false;
@@ -171,7 +177,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     *theta = next_theta;
     for (column, &rj) in p.iter_mut().zip(&r) {
         for (pij, &ri) in column.iter_mut().zip(&r) {
-            *pij = *pij * factor - ri * rj;
+            *pij = (-ri).mul_add(rj, *pij * factor);
         }
     }
     true
