@@ -57,11 +57,11 @@ def serial(fmu_path, tmp_path_factory):
     df = sw.read_results(out)
     assert len(df) == N_RUNS and (df["status"] == "ok").all()
     assert not (out / sw.RUNS).exists()  # merged into results.parquet
-    return out, df
+    return out, df, p.stdout
 
 
 def test_serial_table(serial):
-    out, df = serial
+    out, df, _ = serial
     assert list(df.columns) == list(sw.COLUMNS)
     assert set(df["case"]) == {"uncontrolled", "semi-active-bank"}
     assert sorted(set(df["pga_g"])) == [0.1, 0.3]
@@ -79,9 +79,16 @@ def test_serial_table(serial):
         assert d["max_drift_m"].iloc[1] > d["max_drift_m"].iloc[0], (rec, case)
 
 
+def test_serial_summary_names_no_workers(serial):
+    """A serial sweep has no workers to wait for: its summary gives the runs/s of the whole sweep only."""
+    line = next(x for x in serial[2].splitlines() if x.startswith("mrdamper-sweep: ran "))
+    assert "runs/s (serial, in-process)" in line and "workers" not in line, line
+
+
 def test_local_cluster_equals_serial(serial, fmu_path, tmp_path):
     p = run_sweep(tmp_path, "--scheduler", "local", "--workers", "2", fmu=fmu_path)
     assert "LocalCluster, 2 worker processes" in p.stdout + p.stderr
+    assert "runs/s in the" in p.stdout and "s after the workers were up" in p.stdout, p.stdout
     df = sw.read_results(tmp_path)
     assert df["worker"].nunique() == 2  # both workers ran some of the runs
     assert sw.comparable(df).equals(sw.comparable(serial[1]))
@@ -392,3 +399,42 @@ def test_report_and_common_do_not_import_the_sweep():
                         "print('mrdamper_fmu.sweep' in sys.modules)"], capture_output=True, text=True, cwd=ROOT,
                        timeout=60)
     assert p.stdout.strip() == "False", p.stdout + p.stderr
+
+
+def test_extrapolation_note_compares_theta_as_printed():
+    """θ is flagged as above the largest PGA only when the θ in the table is: 0.30004 is printed
+    0.300 and is no extrapolation past 0.3 g; 0.3006 (0.301) is."""
+    from mrdamper_fmu.sweep_report import fragility_notes
+
+    pga = np.array([0.1, 0.2, 0.3])
+    row = {"theta": 0.30004, "beta": 0.4, "status": "fit", "pga": pga, "n": np.array([8, 8, 8]),
+           "k": np.array([1, 3, 4])}
+    assert fragility_notes(row) == []
+    assert fragility_notes({**row, "theta": 0.2999}) == []
+    assert fragility_notes({**row, "theta": 0.3006}) == ["θ above the largest PGA: extrapolated"]
+    assert fragility_notes({**row, "theta": 0.3006, "k": np.array([0, 0, 4])}) == [
+        "θ above the largest PGA: extrapolated", "fewer than 2 PGAs with 0 < k < n: β poorly resolved"]
+    assert fragility_notes({**row, "theta": float("nan"), "status": "none exceed"}) == []
+
+
+def test_ida_figures_put_pga_on_the_y_axis():
+    """Both IDA figures plot the intensity measure (PGA) on y, the response on x."""
+    import pandas as pd
+
+    from mrdamper_fmu.sweep_report import ida_figure, ida_medians_figure
+
+    rows = [{"record": r, "case": c, "pga_g": p, "max_drift_m": f * p * 0.01, "max_accel_mps2": f * p * 20}
+            for r, f in (("A", 1.0), ("B", 1.5)) for c in ("uncontrolled", "passive-on") for p in (0.1, 0.2, 0.4)]
+    ok = pd.DataFrame(rows)
+    for fig in (ida_figure(ok, 0.5, (0.2, 0.5)), ida_medians_figure(ok, 0.5)):
+        axes = [a for a in fig.axes if a.get_visible() and a.lines]
+        assert axes
+        for a in axes:
+            if a.get_subplotspec().is_first_col():
+                assert a.get_ylabel() == "PGA [g]", a.get_ylabel()
+            assert "PGA" not in a.get_xlabel()
+            data = [line for line in a.lines if len(line.get_ydata()) == 3]
+            assert data and all(list(line.get_ydata()) == [0.1, 0.2, 0.4] for line in data)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

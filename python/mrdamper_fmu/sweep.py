@@ -231,14 +231,14 @@ def execute(tasks: Sequence[dict], scheduler: str, workers: int | None, on_row: 
             log: Callable[[str], None] = lambda s: None, started: Callable[[], None] = lambda: None) -> dict:
     """Runs ``tasks`` with ``run_one`` and calls ``on_row`` (in this process) with each row as it
     arrives; ``started()`` when the workers are up and the first task is submitted. Returns
-    {"workers": n, "scheduler": description}."""
+    {"workers": n, "scheduler": description, "serial": bool}."""
     if not tasks:
-        return {"workers": 0, "scheduler": "nothing to run"}
+        return {"workers": 0, "scheduler": "nothing to run", "serial": True}
     if scheduler == "none":
         started()
         for t in tasks:
             on_row(run_one(t))
-        return {"workers": 1, "scheduler": "serial, in-process"}
+        return {"workers": 1, "scheduler": "serial, in-process", "serial": True}
     import logging
 
     from dask.distributed import Client, LocalCluster, as_completed
@@ -273,7 +273,7 @@ def execute(tasks: Sequence[dict], scheduler: str, workers: int | None, on_row: 
                 row = error_row(t, f"{type(e).__name__}: {e}")
             on_row(row)
             fut.release()
-        return {"workers": nw, "scheduler": desc}
+        return {"workers": nw, "scheduler": desc, "serial": False}
     finally:
         client.close()
         if cluster is not None:
@@ -487,10 +487,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     settings = Settings(time_scale=args.time_scale, duration=args.duration, dt=args.dt)
     s = sweep(args.out, records, args.pga, args.cases, settings, scheduler=args.scheduler, workers=args.workers,
               resume=args.resume, retry_errors=args.retry_errors, fmu=args.fmu, progress=args.progress)
-    rate = (f", {s['runs_per_s']:.3f} runs/s ({s['compute_runs_per_s']:.3f} runs/s in the "
-            f"{s['compute_wall_s']:.1f} s after the workers were up)") if s["ran"] else ""
-    per = (f"; per run {s['run_wall_s_mean']:.2f} s wall, {s['run_cpu_s_mean']:.2f} s CPU (mean)"
-           if s["ran"] else "")
+    if not s["ran"]:
+        rate = per = ""
+    elif s.get("serial"):  # no workers to wait for: the whole wall time is computing
+        rate = f", {s['runs_per_s']:.3f} runs/s"
+    else:
+        rate = (f", {s['runs_per_s']:.3f} runs/s ({s['compute_runs_per_s']:.3f} runs/s in the "
+                f"{s['compute_wall_s']:.1f} s after the workers were up)")
+    if s["ran"]:
+        per = f"; per run {s['run_wall_s_mean']:.2f} s wall, {s['run_cpu_s_mean']:.2f} s CPU (mean)"
     print(f"mrdamper-sweep: ran {s['ran']} of {s['total']} runs in {s['wall_s']:.1f} s{rate} "
           f"({s['scheduler']}){per}; {s['failed_in_grid']} failed; results in {args.out / RESULTS}")
     if not args.no_report:

@@ -143,23 +143,24 @@ def ida_figure(ok, story_height: float, limits_pct: Sequence[float]):
 
 
 def ida_medians_figure(ok, story_height: float):
-    """The median IDA curves of every case in one panel (drift and absolute acceleration)."""
+    """The median IDA curves of every case in one panel (drift and absolute acceleration), with the
+    intensity measure (PGA) on the y axis as in ``ida_figure``."""
     from .plots import _plt
 
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True, constrained_layout=True)
     for case in _cases(ok):
         d = ok[ok["case"] == case]
         for a, key, scale in ((axes[0], "max_drift_m", 100 / story_height), (axes[1], "max_accel_mps2", 1.0)):
             med = d.groupby("pga_g")[key].median()
-            a.plot(med.index, scale * med.values, marker="o", ms=3, color=CASE_COLORS.get(case), label=case)
-    axes[0].set_ylabel(f"median max story drift ratio [%] (h = {story_height:g} m)")
-    axes[1].set_ylabel("median max absolute floor acceleration [m/s²]")
+            a.plot(scale * med.values, med.index, marker="o", ms=3, color=CASE_COLORS.get(case), label=case)
+    axes[0].set_xlabel(f"median max story drift ratio [%] (h = {story_height:g} m)")
+    axes[1].set_xlabel("median max absolute floor acceleration [m/s²]")
+    axes[0].set_ylabel("PGA [g]")
     for a in axes:
-        a.set_xlabel("PGA [g]")
         a.set_xlim(0, None)
         a.set_ylim(0, None)
-    axes[0].legend(loc="upper left")
+    axes[1].legend(loc="lower right")
     fig.suptitle("Median over the records at each PGA", fontsize=10)
     return fig
 
@@ -205,6 +206,25 @@ def fragility_figure(frag: list[dict], limits_pct: Sequence[float], story_height
     fig.suptitle("Fragility: lognormal maximum-likelihood fits (lines) and the fraction of records exceeding (dots)",
                  fontsize=10)
     return fig
+
+
+THETA_DIGITS = 3  # θ's decimals in the report's table
+
+
+def fragility_notes(r: dict) -> list[str]:
+    """The caveats of one fitted row of ``fragility_table``. θ counts as above the largest PGA only
+    if it is so as printed (``THETA_DIGITS``): a θ of 0.30004 is shown as 0.300 and is no
+    extrapolation beyond a largest PGA of 0.3."""
+    notes = []
+    if not np.isfinite(r["theta"]):
+        return notes
+    if r["status"] != "fit":
+        notes.append("β at its lower bound")
+    if round(float(r["theta"]), THETA_DIGITS) > float(np.max(r["pga"])):
+        notes.append("θ above the largest PGA: extrapolated")
+    if int(np.sum((np.asarray(r["k"]) > 0) & (np.asarray(r["k"]) < np.asarray(r["n"])))) < 2:
+        notes.append("fewer than 2 PGAs with 0 < k < n: β poorly resolved")
+    return notes
 
 
 REDUCTION_KEYS = (("max_drift_m", "max drift"), ("peak_drift_1_m", "d1"), ("peak_drift_2_m", "d2"),
@@ -320,16 +340,9 @@ def markdown(df, ok, frag, red, settings: dict, story_height: float, limits_pct,
           "| limit | case | θ [g] | β | k/n per PGA | note |", "|---|---|---|---|---|---|"]
     for r in frag:
         kn = " ".join(f"{int(k)}/{int(n)}" for k, n in zip(r["k"], r["n"]))
-        fit = (f"{_fmt(r['theta'])} | {_fmt(r['beta'], 2)}" if np.isfinite(r["theta"])
+        fit = (f"{_fmt(r['theta'], THETA_DIGITS)} | {_fmt(r['beta'], 2)}" if np.isfinite(r["theta"])
                else f"{r['status']} | –")
-        notes = []
-        if np.isfinite(r["theta"]):
-            if r["status"] != "fit":
-                notes.append("β at its lower bound")
-            if r["theta"] > float(np.max(r["pga"])):
-                notes.append("θ above the largest PGA: extrapolated")
-            if int(np.sum((r["k"] > 0) & (r["k"] < r["n"]))) < 2:
-                notes.append("fewer than 2 PGAs with 0 < k < n: β poorly resolved")
+        notes = fragility_notes(r)
         L.append(f"| {r['limit_pct']:g} % | {r['case']} | {fit} | {kn} | {'; '.join(notes) or '–'} |")
     L += ["", f"![fragility curves]({figures['fragility']})", ""]
     return "\n".join(L)
