@@ -6,11 +6,11 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
-from ctypes import POINTER, addressof, byref, c_uint64, cast
+from ctypes import POINTER, addressof, byref, c_char, c_size_t, c_uint64, cast
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2Warning
+from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK, fmi2Warning
 
 from fmu_harness import INPUTS, ROOT, FMICallException, bits, write_csv
 
@@ -241,8 +241,9 @@ def test_fmusim_frees_a_state_passed_as_itself(damper, run_data):
     """The C fmusim of Reference-FMUs v0.0.39 (fmusim/FMIUtil.c, FMIRestoreFMUStateFromFile
     line 630 and FMISaveFMUStateToFile line 703) holds the state in a ``void* FMUState`` and
     calls ``FMI2FreeFMUstate(S, FMUState)``: the state itself where its address is expected.
-    The FMU recognizes one of its own live states, frees it and answers fmi2Warning; everything
-    else that is not the address of a variable holding one of its states is still refused."""
+    The FMU recognizes one of its own live states, frees it, logs a warning and answers fmi2OK
+    (fmusim stops at any status above fmi2OK); everything else that is not the address of a
+    variable holding one of its states is still refused."""
     times, inputs = run_data
     d = damper("fmusim")
     other = damper("other")
@@ -257,7 +258,7 @@ def test_fmusim_frees_a_state_passed_as_itself(damper, run_data):
     d.clear_log()
 
     # the fmusim call, exactly: the state's value as the fmi2FMUstate* argument
-    assert d.fmu.fmi2FreeFMUstate(d.c, as_address(state.value)) == fmi2Warning
+    assert d.fmu.fmi2FreeFMUstate(d.c, as_address(state.value)) == fmi2OK
     warnings = [r for r in d.log if r.status == fmi2Warning]
     assert len(warnings) == 1 and warnings[0].category == "logStatusWarning", d.log
     message = warnings[0].message
@@ -293,14 +294,54 @@ def test_fmusim_frees_a_state_passed_as_itself(damper, run_data):
     assert not other.errors(), other.errors()
 
 
-def test_fmusim_free_with_logging_off_still_warns_by_status(damper, run_data):
+def test_fmusim_free_with_logging_off_is_ok_and_silent(damper, run_data):
     """With debug logging off the warning message is not passed on (logStatusWarning is a debug
-    category), but the status still says what happened."""
+    category); the state is freed all the same and the call answers fmi2OK."""
     times, inputs = run_data
     d = damper("quiet", logging_on=False)
     d.initialize(None, inputs[0], times[0])
     state = d.get_state()
     d.clear_log()
-    assert d.fmu.fmi2FreeFMUstate(d.c, as_address(state.value)) == fmi2Warning
+    assert d.fmu.fmi2FreeFMUstate(d.c, as_address(state.value)) == fmi2OK
     assert d.log == []
     free_refused(d, byref(state), "was already freed")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmusim_state_file_round_trip(model, damper, run_data):
+    """fmusim v0.0.39's --final-fmu-state-file, then --initial-fmu-state-file, call for call
+    (fmusim/FMIUtil.c FMISaveFMUStateToFile and FMIRestoreFMUStateFromFile, FMI2CSSimulation.c):
+    its CALL macro stops at any status above fmi2OK, so every call must answer exactly fmi2OK.
+    The restore comes right after fmi2Instantiate, before any set-up or initialization (fmusim
+    skips both with an initial state), and the continuation's rows equal those of one
+    uninterrupted run bit for bit."""
+    times, inputs = run_data
+    params = {"identifier_model": model}
+    middle, last = 1500, 3000
+    expected = damper("uninterrupted").simulate(times, inputs, params)
+
+    first = damper("first-run")
+    first.initialize(params, inputs[0], times[0])
+    first.run(times, inputs, 0, middle)
+    first.do_step(times[middle], times[middle + 1] - times[middle])
+    # FMISaveFMUStateToFile: get, size, serialize, free(S, FMUState) with the state itself
+    state = fmi2FMUstate()
+    assert first.fmu.fmi2GetFMUstate(first.c, byref(state)) == fmi2OK
+    size = c_size_t()
+    assert first.fmu.fmi2SerializedFMUstateSize(first.c, state, byref(size)) == fmi2OK
+    buffer = (c_char * size.value)()
+    assert first.fmu.fmi2SerializeFMUstate(first.c, state, buffer, size) == fmi2OK
+    assert first.fmu.fmi2FreeFMUstate(first.c, as_address(state.value)) == fmi2OK
+    blob = bytes(buffer)
+    assert not first.errors(), first.errors()
+
+    second = damper("second-run")
+    # FMIRestoreFMUStateFromFile: deserialize, set, free(S, FMUState) with the state itself
+    restored = fmi2FMUstate()
+    data = (c_char * len(blob)).from_buffer_copy(blob)
+    assert second.fmu.fmi2DeSerializeFMUstate(second.c, data, len(blob), byref(restored)) == fmi2OK
+    assert second.fmu.fmi2SetFMUstate(second.c, restored) == fmi2OK
+    assert second.fmu.fmi2FreeFMUstate(second.c, as_address(restored.value)) == fmi2OK
+    rows = second.run(times, inputs, middle + 1, last)
+    assert not second.errors(), second.errors()
+    assert np.array_equal(bits(rows), bits(expected[middle + 1 : last + 1]))

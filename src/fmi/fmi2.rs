@@ -603,8 +603,8 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 
 /// Frees an FMU state issued by this instance and sets `*FMUstate` to NULL (`*FMUstate == NULL`
 /// is accepted and ignored); a live state of this instance passed itself instead of its
-/// address (as the C fmusim of Reference-FMUs v0.0.39 does) is freed with fmi2Warning
-/// ([`registry::free`]).
+/// address (as the C fmusim of Reference-FMUs v0.0.39 does) is freed with a logged warning and
+/// fmi2OK ([`registry::free`]).
 ///
 /// # Safety
 /// FMI 2.0 contract: `c` from [`fmi2Instantiate`]; `FMUstate` points to a readable and
@@ -1508,8 +1508,9 @@ mod tests {
 
     /// Interoperability (reported by a user): the C fmusim of Reference-FMUs v0.0.39 calls
     /// fmi2FreeFMUstate(c, state) instead of fmi2FreeFMUstate(c, &state). A live state of this
-    /// instance passed so is freed, with fmi2Warning and a message; anything else that is not the
-    /// address of a variable holding one of this instance's handles is still refused.
+    /// instance passed so is freed, with a logged warning and fmi2OK (fmusim stops at any status
+    /// above fmi2OK); anything else that is not the address of a variable holding one of this
+    /// instance's handles is still refused.
     #[test]
     fn fmusim_frees_a_state_passed_as_itself() {
         let (log, log_b) = (Log::default(), Log::default());
@@ -1527,7 +1528,7 @@ mod tests {
             assert_eq!(fmi2SetDebugLogging(c, 1, 1, warnings.as_ptr()), OK);
             log.take();
             // the fmusim call
-            assert_eq!(fmi2FreeFMUstate(c, s.cast()), WARNING);
+            assert_eq!(fmi2FreeFMUstate(c, s.cast()), OK);
             let all = log.take();
             assert_eq!(all.len(), 1, "{all:?}");
             let (status, category, message) = &all[0];
@@ -1567,9 +1568,9 @@ mod tests {
             assert_eq!(inst(c).registry().len(), 1);
             assert_eq!(inst(b).registry().len(), 1, "b's state is still there");
             assert_eq!(fmi2SetFMUstate(b, sb), OK);
-            // the state passed itself while logging is off: freed, fmi2Warning, no message
+            // the state passed itself while logging is off: freed, fmi2OK, no message
             assert_eq!(fmi2SetDebugLogging(c, 0, 0, ptr::null()), OK);
-            assert_eq!(fmi2FreeFMUstate(c, t.cast()), WARNING);
+            assert_eq!(fmi2FreeFMUstate(c, t.cast()), OK);
             assert!(log.take().is_empty());
             assert!((inst(c).registry().len() == 0));
             fmi2FreeInstance(c);

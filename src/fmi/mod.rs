@@ -50,9 +50,10 @@
 //!
 //! **Warnings.** A negative voltage (treated as 0 V, once per run), identifier samples skipped
 //! because `F_measured` is not finite (a dropout), an input derivative of `x` that differs
-//! from `xdot`, and an FMU state passed to `fmi2FreeFMUstate` itself instead of its address are
-//! logged under `logStatusWarning` (if enabled) and make the call that detected them return
-//! `fmi2Warning`; the computation goes on normally.
+//! from `xdot` are logged under `logStatusWarning` (if enabled) and make the call that detected
+//! them return `fmi2Warning`; the computation goes on normally. An FMU state passed to
+//! `fmi2FreeFMUstate` itself instead of its address is freed and logged the same way, but the
+//! call returns `fmi2OK` (the master that does it stops at any status above `fmi2OK`).
 //!
 //! **Parameters.** Each value is range-checked at `fmi2Set*` with the core's own rules
 //! ([`crate::model::Config::validate`] applied to the one value); the rules relating several
@@ -85,7 +86,7 @@
 //! where its address is expected, is `fmi2Error`, never undefined behaviour: a handle's first
 //! word is a tag that is neither NULL nor a handle). The one exception: `fmi2FreeFMUstate`
 //! given a live state of this instance itself instead of its address, as the C `fmusim` of
-//! Reference-FMUs v0.0.39 passes it, frees it and returns `fmi2Warning`. `fmi2FreeInstance`
+//! Reference-FMUs v0.0.39 passes it, frees it, logs a warning and returns `fmi2OK`. `fmi2FreeInstance`
 //! frees the handles still registered. The serialized form is described in `snapshot`: magic, format version, GUID,
 //! length, postcard payload and an FNV-1a checksum; truncated, corrupted, foreign or
 //! inconsistent blobs are refused.

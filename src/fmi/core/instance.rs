@@ -131,6 +131,13 @@ impl Instance {
         self.logger.warning(message);
     }
 
+    /// Logs a warning under `logStatusWarning` (if enabled) for a misuse the call has
+    /// repaired, and lets the call return fmi2OK: for a master that stops at any status above
+    /// fmi2OK (see `registry::free`).
+    pub fn warn_repaired(&mut self, message: &str) {
+        self.logger.warning(message);
+    }
+
     #[inline]
     fn report(&mut self, w: Warnings) {
         if w.any() {

@@ -212,11 +212,12 @@ pub fn set(inst: &mut Instance, state: Handle) -> CallResult {
 /// of this instance's live handles is then read as the master's variable, as before (and a
 /// state of another instance is refused there by its tag).
 ///
-/// fmusim v0.0.39 itself still stops at that warning: its `CALL` macro (`fmusim/FMIUtil.c`
-/// line 11, `fmusim/FMI2CSSimulation.c` line 7) treats any status above fmi2OK as a failure.
-/// `--final-fmu-state-file` writes the file and then exits with status 1; with
-/// `--initial-fmu-state-file` the restore returns the warning and the run ends before its first
-/// step (`FMI2CSSimulation.c` line 44). Only fmi2OK would let it through.
+/// The call returns fmi2OK, with the warning logged under `logStatusWarning` (if enabled):
+/// fmusim's `CALL` macro (`fmusim/FMIUtil.c` line 11, `fmusim/FMI2CSSimulation.c` line 7)
+/// treats any status above fmi2OK as a failure, so with fmi2Warning `--final-fmu-state-file`
+/// wrote the file and then exited with status 1, and `--initial-fmu-state-file` ended the run
+/// before its first step (`FMI2CSSimulation.c` line 44). The state is freed exactly as asked;
+/// what the master cannot get is its variable set to NULL, which the message says.
 ///
 /// # Safety
 /// FMI contract: `slot` points to a readable and writable handle variable (unless it is NULL or
@@ -233,7 +234,7 @@ pub unsafe fn free(inst: &mut Instance, slot: *mut Handle) -> CallResult {
         // reference to it is live.
         unsafe { release(inst, itself) };
         let function = Op::FreeFmuState.name(inst.api());
-        inst.warn(&format!(
+        inst.warn_repaired(&format!(
             "{function} was given the FMU state {itself:p} itself instead of its address (as the C fmusim of Reference-FMUs v0.0.39 passes it); freed it anyway. The variable that held it could not be set to NULL: do not use its value again"
         ));
         return Ok(());
