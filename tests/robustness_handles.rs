@@ -6,7 +6,7 @@
 //! expected to GetFMUstate or DeSerializeFMUstate — gives an error with a logged message,
 //! touches nothing, and leaks nothing (counting allocator). The one exception is the state
 //! passed itself to FreeFMUstate (the C `fmusim` of Reference-FMUs v0.0.39 does that): it is
-//! freed, with a warning. A serialized state of the other FMI version is refused without
+//! freed, with a logged warning and OK (fmusim stops at any other status). A serialized state of the other FMI version is refused without
 //! touching the handle it was to be stored in.
 //!
 //! Every case runs for an FMI 2.0 and for an FMI 3.0 instance ([`Ver`]); the FMU-state
@@ -17,7 +17,7 @@ mod alloc;
 #[path = "robustness_support/api.rs"]
 mod api;
 
-use api::{instantiate, instantiate3, Api, Api3, Sink, ERROR, OK, WARNING};
+use api::{instantiate, instantiate3, Api, Api3, Sink, ERROR, OK};
 use fmi_sys::fmi2::*;
 use mrdamper::fmi::description::{FMI3_VR_TIME, VR_F, VR_V, VR_X, VR_XDOT};
 use std::ffi::c_void;
@@ -486,10 +486,11 @@ fn a_state_passed_where_its_address_is_expected() {
             a.steps(5);
             assert_eq!(a.set_state(s), OK);
             assert_eq!(a.force(), f);
-            // fmusim's free: the state is freed, with a warning (logged only with logging on)
+            // fmusim's free: the state is freed, OK, with a warning logged (only with logging
+            // on)
             // SAFETY: as above; the FMU frees the registered handle and reads nothing through
             // it.
-            assert_eq!(unsafe { a.free_at(s.cast()) }, WARNING, "{ver:?}");
+            assert_eq!(unsafe { a.free_at(s.cast()) }, OK, "{ver:?}");
             a.refuses(s, "a state freed by fmusim's call");
             // a second state, left for FreeInstance (Drop), as a master that never frees
             a.get_state();
