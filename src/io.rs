@@ -47,12 +47,18 @@ pub struct Table {
     pub columns: Vec<Option<Vec<f64>>>,
     /// Number of data rows.
     pub rows: usize,
+    /// The 1-based line of each data row, so that a value refused later (e.g. out of the
+    /// model's range) can still be traced to its line.
+    pub lines: Vec<usize>,
 }
 
 /// Reads a numeric CSV. The header names the columns (extra columns are ignored); blank lines
 /// and lines starting with `#` are skipped; the first requested column is the time and must be
-/// strictly increasing.
+/// strictly increasing. A leading UTF-8 byte-order mark is ignored.
 pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
+    // Excel's "CSV UTF-8" and Windows Notepad start the file with a byte-order mark, which
+    // would otherwise become part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -95,6 +101,7 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
     }
     let mut columns: Vec<Option<Vec<f64>>> = index.iter().map(|i| i.map(|_| Vec::new())).collect();
     let mut rows = 0;
+    let mut row_lines = Vec::new();
     let mut previous_time: Option<f64> = None;
     for (line, text) in lines {
         let cells: Vec<&str> = text.split(',').map(str::trim).collect();
@@ -114,7 +121,7 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
             if !col.allow_non_finite && !value.is_finite() {
                 return Err(CsvError {
                     line,
-                    message: format!("column `{}`: {} is not finite", col.name, value),
+                    message: format!("column `{}`: `{}` is not finite", col.name, cell),
                 });
             }
             if k == 0 {
@@ -123,7 +130,7 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
                         return Err(CsvError {
                             line,
                             message: format!(
-                                "time {value} does not increase (previous row: {prev})"
+                                "time {value:e} does not increase (previous row: {prev:e})"
                             ),
                         });
                     }
@@ -135,6 +142,7 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
             }
         }
         rows += 1;
+        row_lines.push(line);
     }
     if rows < 2 {
         return Err(CsvError {
@@ -142,7 +150,11 @@ pub fn read_table(text: &str, wanted: &[Column]) -> Result<Table, CsvError> {
             message: format!("need at least two data rows (one step), found {rows}"),
         });
     }
-    Ok(Table { columns, rows })
+    Ok(Table {
+        columns,
+        rows,
+        lines: row_lines,
+    })
 }
 
 /// The header of the CLI's output CSV: the time, then the inputs and outputs by interface name
@@ -218,6 +230,32 @@ mod tests {
         assert_eq!(t.columns[0].as_ref().unwrap(), &vec![0.0, 0.5]);
         assert_eq!(t.columns[1].as_ref().unwrap(), &vec![1.0, 2.0]);
         assert!(t.columns[2].as_ref().unwrap()[0].is_nan());
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_first_name() {
+        let t = read_table("\u{feff}time,x\n0,1\n1,2\n", &COLS).unwrap();
+        assert_eq!(t.columns[0].as_ref().unwrap(), &vec![0.0, 1.0]);
+        // only at the very start: inside the file it is a character like any other
+        let e = read_table("time,x\n0,1\n\u{feff}1,2\n", &COLS).unwrap_err();
+        assert_eq!(e.line, 3);
+    }
+
+    #[test]
+    fn rows_keep_their_line_numbers() {
+        let t = read_table("# c\ntime,x\n0,1\n\n# d\n1,2\n", &COLS).unwrap();
+        assert_eq!(t.lines, vec![3, 6]);
+    }
+
+    #[test]
+    fn extreme_numbers_are_written_in_exponent_form() {
+        let e = read_table("time,x\n1e300,1\n1e299,2\n", &COLS).unwrap_err();
+        assert!(
+            e.message.contains("1e299") && e.message.contains("1e300"),
+            "{e}"
+        );
+        let e = read_table("time,x\n0,1\n1,1e999\n", &COLS).unwrap_err();
+        assert!(e.message.contains("`1e999`"), "{e}");
     }
 
     #[test]
