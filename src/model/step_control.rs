@@ -17,7 +17,60 @@
 //! Everything is generic and inlined into one loop per method and system, as before the split:
 //! `[f64; N]` on the stack, no allocation, no dynamic dispatch.
 
-use super::integrator::{IntegrationError, IntegratorStats, MAX_STEPS_PER_CALL};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Counts of work done, for the benchmarks and the closing notes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct IntegratorStats {
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: u64,
+    /// Accepted steps.
+    pub accepted_steps: u64,
+    /// Rejected steps.
+    pub rejected_steps: u64,
+    /// Jacobian evaluations (the Rosenbrock method only).
+    pub jacobian_evaluations: u64,
+}
+
+/// Integration failed: the step size collapsed or the step budget ran out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IntegrationError {
+    /// The controller asked for a step below the floating-point resolution of time.
+    StepSizeUnderflow {
+        /// Local time at which it happened, s.
+        tau: f64,
+    },
+    /// More than [`MAX_STEPS_PER_CALL`] steps were needed.
+    TooManySteps,
+    /// The state became non-finite.
+    NonFinite,
+}
+
+impl fmt::Display for IntegrationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            IntegrationError::StepSizeUnderflow { tau } => write!(
+                f,
+                "the plant integrator's step size underflowed {tau:e} s into the step \
+                 (inputs far outside the device's range?)"
+            ),
+            IntegrationError::TooManySteps => write!(
+                f,
+                "the plant integrator needed more than {MAX_STEPS_PER_CALL} steps for one \
+                 communication step (inputs far outside the device's range?)"
+            ),
+            IntegrationError::NonFinite => {
+                write!(f, "the plant state became non-finite")
+            }
+        }
+    }
+}
+
+impl std::error::Error for IntegrationError {}
+
+/// Step budget of one call: at the Spencer preset's stiffness a 1 ms step needs about ten.
+pub const MAX_STEPS_PER_CALL: u64 = 200_000;
 
 /// Smallest first step of a segment, as a fraction of the segment.
 const MIN_START_FRACTION: f64 = 1e-8;

@@ -9,9 +9,9 @@ use super::binding::{
     check_single_parameter, get_input, get_real_parameter, output_of, set_input, set_real_parameter,
 };
 use super::failure::{CallResult, Failure};
+use super::handles::Registry;
 use super::logging::Logger;
 use super::model_data::ModelData;
-use super::registry::Registry;
 use super::state::{Api, Op, State};
 use crate::fmi::description::{
     self, Binding, Causality, IdentifierVar, InputVar, OutputVar, VarType, Variability, Variable,

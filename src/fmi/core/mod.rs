@@ -14,6 +14,7 @@
 pub mod binding;
 pub mod failure;
 pub mod guard;
+pub mod handles;
 pub mod instance;
 pub mod logging;
 pub mod model_data;
