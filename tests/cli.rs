@@ -170,6 +170,11 @@ fn bad_options_are_refused_with_a_message() {
             "--step",
         ),
         (&["frobnicate"][..], "unknown command"),
+        // an input file has its own times: a step would be silently ignored
+        (
+            &["simulate", "--inputs", "x.csv", "--step", "0.01"][..],
+            "--scenario only",
+        ),
     ] {
         let o = mrdamper(args);
         assert!(!o.status.success(), "{args:?}");
@@ -246,4 +251,204 @@ fn negative_voltage_warns_once_and_semicolons_get_a_hint() {
     assert!(!o.status.success());
     let e = String::from_utf8(o.stderr).unwrap();
     assert!(e.contains("semicolon") && e.contains("line 1"), "{e}");
+}
+
+/// The directory of `temp`, for the tests that look for leftovers in it.
+fn temp_dir() -> PathBuf {
+    temp("anchor", "").parent().unwrap().to_path_buf()
+}
+
+fn leftovers(name: &str) -> Vec<String> {
+    std::fs::read_dir(temp_dir())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!("{name}.tmp")))
+        .collect()
+}
+
+/// 0.1 s of a slow stroke at 1 V with a force column `force`, then `last` as the final line.
+fn small_csv(force: &str, last: &str) -> String {
+    let mut csv = format!("time,x,xdot,v,{force}\n");
+    for k in 0..100 {
+        let t = k as f64 * 1e-3;
+        csv.push_str(&format!("{t},{},0.01,1,{}\n", 0.01 * t, 100.0 * t));
+    }
+    csv + last
+}
+
+/// A run that fails leaves an existing --out file as it was and no temporary beside it, whether
+/// it fails before the run (a bad cell) or after it (nothing identified); a run that succeeds
+/// replaces it. With --out -, a bad value on the last line is found before the first CSV line.
+#[test]
+fn a_failed_run_keeps_the_old_out_file() {
+    let keep = temp("keep.csv", "the previous run\n");
+    let bad_cell = temp("bad-cell.csv", &small_csv("F", "0.1,oops,0.01,1,10\n"));
+    let mut dropouts = String::from("time,x,xdot,v,F\n");
+    for k in 0..100 {
+        dropouts.push_str(&format!("{},0.001,0.01,1,NaN\n", k as f64 * 1e-3));
+    }
+    let dropouts = temp("dropouts.csv", &dropouts);
+    for (data, says) in [(&bad_cell, "line 102"), (&dropouts, "nothing identified")] {
+        let o = mrdamper(&[
+            "identify",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            keep.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains(says), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(&keep).unwrap(),
+            "the previous run\n"
+        );
+        assert!(
+            leftovers("keep.csv").is_empty(),
+            "{:?}",
+            leftovers("keep.csv")
+        );
+    }
+    let good = temp("good.csv", &small_csv("F", ""));
+    let o = mrdamper(&[
+        "identify",
+        "--data",
+        good.to_str().unwrap(),
+        "--out",
+        keep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = read_csv(&keep);
+    assert_eq!(header[0], "time");
+    assert_eq!(rows.len(), 100);
+    assert!(leftovers("keep.csv").is_empty());
+    // the model's range (±1e12) is checked for every row before stdout gets a byte
+    let far = temp("far.csv", &small_csv("F_measured", "0.1,2e12,0.01,1,10\n"));
+    let o = mrdamper(&["simulate", "--inputs", far.to_str().unwrap(), "--out", "-"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("line 102") && err.contains("2e12"), "{err}");
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+/// Excel's "CSV UTF-8" starts with a byte-order mark: the file reads as without one.
+#[test]
+fn a_byte_order_mark_is_accepted() {
+    let plain = small_csv("F_measured", "");
+    let with_bom = temp("bom.csv", &format!("\u{feff}{plain}"));
+    let plain = temp("plain.csv", &plain);
+    let (out_bom, out_plain) = (temp("bom-out.csv", ""), temp("plain-out.csv", ""));
+    for (input, out) in [(&with_bom, &out_bom), (&plain, &out_plain)] {
+        let o = mrdamper(&[
+            "simulate",
+            "--inputs",
+            input.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(read_csv(&out_bom).1, read_csv(&out_plain).1);
+}
+
+/// identify reports the fit, not the plant it does not need; --freeze says that the estimate
+/// is its start value (θ̂ = --theta-start, σ1 = θ4 − σ2 by Eq. 17a) and an undefined ratio of
+/// Eq. (17) is no number.
+#[test]
+fn summaries_say_only_what_belongs_to_the_command() {
+    let data = temp("fit.csv", &small_csv("F", ""));
+    let o = mrdamper(&["identify", "--data", data.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("force NRMSE over 0-0.099 s:"), "{out}");
+    assert!(!out.contains("plant integrator"), "{out}");
+    assert!(!out.contains("identification off"), "{out}");
+    let inputs = temp("fit-inputs.csv", &small_csv("F_measured", ""));
+    let o = mrdamper(&["simulate", "--inputs", inputs.to_str().unwrap()]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("plant integrator (rosenbrock4)"), "{out}");
+
+    let o = mrdamper(&[
+        "identify",
+        "--data",
+        data.to_str().unwrap(),
+        "--freeze",
+        "--theta-start",
+        "1,2,3,4",
+    ]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.contains("identification off") && out.contains("start value"),
+        "{out}"
+    );
+    assert!(
+        out.contains("theta_hat = [1.000000e0, 2.000000e0, 3.000000e0, 4.000000e0]"),
+        "{out}"
+    );
+    assert!(out.contains("sigma1 = -2.056000e3 N s/m"), "{out}");
+    // a0 = θ2/(θ1·σ1), a1 = θ3/θ2: both defined here
+    assert!(
+        out.contains(&format!("a0 = {:.6e} V/N", 2.0 / (1.0 * -2056.0))),
+        "{out}"
+    );
+    let o = mrdamper(&["identify", "--data", data.to_str().unwrap(), "--freeze"]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.contains("a0 = n/a") && out.contains("a1 = n/a"),
+        "{out}"
+    );
+}
+
+/// Values far out of range are named in exponent form, with the line or the option they came
+/// from; an infinite force is a dropout, as the help says of any non-finite F.
+#[test]
+fn errors_name_extreme_values_in_exponent_form() {
+    let far = temp("huge.csv", &small_csv("F", "0.1,1e300,0.01,1,10\n"));
+    let o = mrdamper(&["identify", "--data", far.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        err.contains("line 102") && err.contains("x = 1e300"),
+        "{err}"
+    );
+    assert!(err.len() < 300, "{err}");
+    let o = mrdamper(&["simulate", "--scenario", "paper-exp1", "--sigma2", "-1e300"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("sigma2 = -1e300") && err.contains("--sigma2"),
+        "{err}"
+    );
+    assert!(err.len() < 200, "{err}");
+    let mut lines: Vec<String> = small_csv("F", "").lines().map(String::from).collect();
+    lines[50] = "0.049,0.00049,0.01,1,inf".into();
+    let dropout = temp("inf.csv", &(lines.join("\n") + "\n"));
+    let o = mrdamper(&["identify", "--data", dropout.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8(o.stdout)
+        .unwrap()
+        .contains("1 samples skipped"));
+}
+
+/// The per-voltage NRMSE of experiment 2 is the library's `paper_exp2_nrmse` of the same run.
+#[test]
+fn paper_exp2_nrmse_is_the_librarys() {
+    use mrdamper::model::scenario;
+    let o = mrdamper(&["simulate", "--scenario", "paper-exp2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let config = mrdamper::model::Config::default();
+    let (exp1, _) = scenario::run_paper_exp1(config, 1e-3).unwrap();
+    let theta = exp1.last().unwrap().outputs.theta;
+    let (rows, _) = scenario::run_paper_exp2(config, theta, 1e-3).unwrap();
+    let nrmse = scenario::paper_exp2_nrmse(&rows, config.identifier.sample_period);
+    for (v, e) in scenario::paper_exp2::VOLTAGES.iter().zip(nrmse) {
+        let line = format!("force NRMSE at {v} V: {:.3} %", 100.0 * e);
+        assert!(out.contains(&line), "{line}\n{out}");
+    }
+    assert!(out.contains("paper-exp2 holds the estimate"), "{out}");
 }

@@ -2,10 +2,15 @@
 //! file or an identification from measured data, and writes CSV with the interface names.
 
 use mrdamper::io::{output_header, read_table, write_row, Column};
-use mrdamper::model::scenario::{self, Row};
-use mrdamper::model::{Config, ForceSource, IdentifierModel, Inputs, Method, Preset, Simulation};
-use std::fs::File;
+use mrdamper::model::scenario::{self, broadband, paper_exp1, paper_exp2, Row};
+use mrdamper::model::simulation::{ErrorWindow, INPUT_LIMIT, MAX_SAMPLES_PER_STEP};
+use mrdamper::model::{
+    Config, ForceSource, IdentifierModel, Inputs, Method, ParameterError, Preset, Simulation,
+    SimulationError,
+};
+use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, IsTerminal, Write};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 const USAGE: &str = "\
@@ -33,7 +38,8 @@ USAGE:
                            estimate of paper-exp1 frozen, 12 s), broadband (five sines and
                            voltage steps, 20 s): docs/model.md §5
   --inputs FILE.csv        comma-separated, a header naming the columns; times increasing
-  --step SECONDS           communication step of the scenarios (default 0.001)
+  --step SECONDS           communication step of the scenarios (default 0.001; at most the
+                           scenario's duration, at least 1e-7 of it: 1e7 steps per run)
   --source plant|measured  force the identifier fits with --inputs (default plant;
                            measured needs an F_measured column)
 ";
@@ -46,7 +52,7 @@ USAGE:
   mrdamper identify --data FILE.csv [OPTIONS]        columns time,x,xdot,v,F
 
   --data FILE.csv          comma-separated, a header naming the columns; times increasing;
-                           a non-finite F is a dropout (the sample is skipped)
+                           a non-finite F (NaN, inf) is a dropout (the sample is skipped)
 ";
 
 const COMMON_OPTIONS: &str = "\
@@ -54,7 +60,8 @@ OPTIONS:
   --preset NAME            plant parameter set: alvarez2002 (default) or spencer1997
   --param NAME=VALUE       override one plant parameter (c0a, c0b, k0, c1a, c1b, k1, x0,
                            alpha_a, alpha_b, gamma, beta, A, n, eta; SI units); repeatable
-  --out FILE.csv           write the run here (default: no CSV, summary only; - = stdout)
+  --out FILE.csv           write the run here (default: no CSV, summary only; - = stdout);
+                           a file is replaced only by a run that succeeds
   --tolerance RTOL         plant integrator relative tolerance (default 1e-6)
   --method NAME            plant integrator: rosenbrock4 (default) or dopri5
   --identifier paper|bank|bw
@@ -221,7 +228,7 @@ fn parse_args() -> Result<Options, String> {
     let mut scenario_name = None;
     let mut inputs = None;
     let mut data = None;
-    let mut step = 1e-3;
+    let mut step = None;
     let mut out = None;
     let mut quiet = false;
     let mut source = None;
@@ -265,7 +272,7 @@ fn parse_args() -> Result<Options, String> {
                     .map_err(|_| format!("--param {name}: `{value}` is not a number"))?;
                 overrides.push((name.to_string(), value));
             }
-            Long("step") => step = number(&mut parser, "step")?,
+            Long("step") => step = Some(number(&mut parser, "step")?),
             Long("out") => out = Some(text(&mut parser)?),
             Long("tolerance") => config.tolerance = number(&mut parser, "tolerance")?,
             Long("method") => {
@@ -330,9 +337,6 @@ fn parse_args() -> Result<Options, String> {
             .set(&name, value)
             .ok_or_else(|| format!("--param: unknown plant parameter `{name}`"))?;
     }
-    if !(step.is_finite() && step > 0.0) {
-        return Err(format!("--step {step}: must be > 0"));
-    }
     let mode = match (command.as_str(), scenario_name, inputs, data) {
         ("simulate", Some(s), None, None) => Mode::Scenario(s),
         ("simulate", None, Some(f), None) => Mode::Inputs(f),
@@ -342,6 +346,17 @@ fn parse_args() -> Result<Options, String> {
         }
         ("identify", ..) => return Err("identify needs --data FILE.csv".into()),
         (other, ..) => return Err(format!("unknown command `{other}` (commands: {COMMANDS})")),
+    };
+    let step = match (&mode, step) {
+        (Mode::Scenario(_), Some(step)) if !(step.is_finite() && step > 0.0) => {
+            return Err(format!("--step {step:e}: must be finite and > 0"))
+        }
+        (Mode::Scenario(_), step) => step.unwrap_or(1e-3),
+        // ignoring it would let a user believe the file was resampled
+        (_, Some(_)) => {
+            return Err("--step applies to --scenario only: an input file has its own times".into())
+        }
+        (_, None) => 1e-3,
     };
     match (&mode, source) {
         (Mode::Identify(_), Some(ForceSource::Plant)) => {
@@ -354,7 +369,7 @@ fn parse_args() -> Result<Options, String> {
         (_, Some(s)) => config.identifier.source = s,
         _ => {}
     }
-    config.validate().map_err(|e| e.to_string())?;
+    config.validate().map_err(|e| parameter_message(&e))?;
     Ok(Options {
         mode,
         config,
@@ -362,6 +377,121 @@ fn parse_args() -> Result<Options, String> {
         out,
         quiet,
     })
+}
+
+/// The CLI option that sets the configuration parameter `name` (its interface name), if any.
+fn option_of(name: &str) -> Option<&'static str> {
+    if mrdamper::PlantParameters::NAMES.contains(&name) {
+        return Some("--param or --preset");
+    }
+    let option = match name {
+        "lambda" => "--lambda",
+        "sample_period" => "--sample-period",
+        "sigma2" => "--sigma2",
+        "sigma1_min" => "--sigma1-min",
+        "kappa_min" => "--kappa-min",
+        "covariance_trace_max" => "--trace-max",
+        "excitation_min" => "--excitation-min",
+        "bank_P0" => "--bank-p0",
+        "bank_covariance_trace_max" => "--bank-trace-max",
+        "bw_eta" => "--bw-eta",
+        "bw_selection_time" => "--bw-selection-time",
+        "bw_P0" => "--bw-p0",
+        "bw_covariance_trace_max" => "--bw-trace-max",
+        "v_max" => "--v-max",
+        "tolerance" => "--tolerance",
+        _ if name.starts_with("theta") && name.ends_with("_start") => "--theta-start",
+        _ if name.starts_with("P0_") => "--p0",
+        _ if name.starts_with("bank_rate_") => "--bank-rates",
+        _ if name.starts_with("bw_rate_") => "--bw-rates",
+        _ if name.starts_with("bw_rho_") => "--bw-rhos",
+        _ => return None,
+    };
+    Some(option)
+}
+
+/// A refused parameter, with the option that set it and the value in exponent form (a value
+/// like 1e300 would otherwise print as 301 digits).
+fn parameter_message(e: &ParameterError) -> String {
+    let option = option_of(e.name)
+        .map(|o| format!(" ({o})"))
+        .unwrap_or_default();
+    let valid = if e.valid.contains("finite") {
+        e.valid.to_string()
+    } else {
+        format!("finite and {}", e.valid)
+    };
+    format!(
+        "invalid parameter {} = {:e}{option}: must be {valid}",
+        e.name, e.value
+    )
+}
+
+/// The simulation's refusal in the CLI's words: numbers in exponent form, the options to change.
+fn simulation_message(e: &SimulationError) -> String {
+    const RANGE: &str = "where the model's forces would overflow (SI units: m, m/s, V, N)";
+    match e {
+        SimulationError::Parameter(p) => parameter_message(p),
+        SimulationError::NonFiniteInput { name, value } => {
+            format!("input {name} = {value:e} is not finite")
+        }
+        SimulationError::InputOutOfRange { name, value } => {
+            format!("input {name} = {value:e} is beyond ±{INPUT_LIMIT:e}, {RANGE}")
+        }
+        SimulationError::ExtrapolatedOutOfRange { name, value, h } => format!(
+            "input {name}, extrapolated over a step of {h:e} s (x by xdot), reaches {value:e}, \
+             beyond ±{INPUT_LIMIT:e}, {RANGE}"
+        ),
+        SimulationError::StepTooLong { h, sample_period } => {
+            samples_per_step_message(*h, *sample_period)
+        }
+        SimulationError::InvalidStepSize(h) => {
+            format!("a communication step of {h:e} s: must be finite and > 0")
+        }
+        other => other.to_string(),
+    }
+}
+
+fn samples_per_step_message(h: f64, sample_period: f64) -> String {
+    format!(
+        "a communication step of {h:e} s would take {:.3e} identifier samples of {sample_period:e} \
+         s (--sample-period; at most {MAX_SAMPLES_PER_STEP:e} per step)",
+        h / sample_period
+    )
+}
+
+/// Refuses, before anything is written, a step the simulation would refuse at its first step.
+fn check_samples_per_step(h: f64, config: &Config) -> Result<(), String> {
+    let sample_period = config.identifier.sample_period;
+    if h / sample_period > MAX_SAMPLES_PER_STEP {
+        return Err(samples_per_step_message(h, sample_period));
+    }
+    Ok(())
+}
+
+/// Most communication steps of one run: 1e7 rows are already a CSV of some 12 GB and minutes of
+/// work, a step that asks for more is a typo rather than a study, and at 1e-9 s the time grid
+/// alone would not fit in memory (the FMU draws the same line at 1e7 samples per step).
+const MAX_STEPS: f64 = 1e7;
+
+/// The communication points of scenario `name` (`duration` s) at `step`: refused when the run
+/// would have no step at all or more than [`MAX_STEPS`].
+fn scenario_grid(name: &str, duration: f64, step: f64) -> Result<Vec<f64>, String> {
+    if step > duration {
+        return Err(format!(
+            "--step {step:e} s is longer than {name} ({duration} s): the run would end at t = 0 \
+             with nothing simulated"
+        ));
+    }
+    let steps = (duration / step).round();
+    if steps > MAX_STEPS {
+        return Err(format!(
+            "--step {step:e} s makes {steps:.3e} steps over the {duration} s of {name} (at \
+             most {MAX_STEPS:e} per run): use --step {:e} or longer",
+            duration / MAX_STEPS
+        ));
+    }
+    Ok(scenario::time_grid(duration, step))
 }
 
 /// Shows the fraction done on stderr when it is a terminal.
@@ -394,26 +524,159 @@ impl Progress {
     }
 }
 
-fn open_out(path: &Option<String>) -> Result<Option<Box<dyn Write>>, CliError> {
-    let Some(path) = path else { return Ok(None) };
-    let mut w: Box<dyn Write> = if path == "-" {
-        Box::new(BufWriter::new(io::stdout().lock()))
-    } else {
-        Box::new(BufWriter::new(
-            File::create(path).map_err(|e| format!("cannot create {path}: {e}"))?,
-        ))
-    };
-    writeln!(w, "{}", output_header()).map_err(|e| write_error("the CSV", e))?;
-    Ok(Some(w))
+/// A temporary file that is removed unless it was renamed over its target.
+struct Temporary {
+    path: PathBuf,
+    keep: bool,
 }
 
-/// Runs `sim` over `times` with `inputs_at`, writing rows and showing progress.
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        if !self.keep {
+            let _ = fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Where `--out` sends the CSV, checked before the run so that a bad target fails at once.
+enum Target {
+    Stdout,
+    /// A regular file (or none yet): written as `<name>.tmp-<pid>` next to it and renamed over
+    /// it when the run succeeded, so that a failed run leaves an existing file as it was. The
+    /// path is the file itself when `--out` names a symbolic link, which thus stays a link.
+    File {
+        shown: String,
+        path: PathBuf,
+    },
+    /// A device or a FIFO (`/dev/null`, a named pipe): written in place, since renaming over
+    /// it would replace the node instead of writing to it.
+    Special {
+        shown: String,
+    },
+}
+
+impl Target {
+    fn check(out: &Option<String>) -> Result<Option<Target>, String> {
+        let Some(shown) = out else { return Ok(None) };
+        if shown == "-" {
+            return Ok(Some(Target::Stdout));
+        }
+        let cannot = |e: io::Error| format!("cannot write {shown}: {e}");
+        match fs::metadata(shown) {
+            Ok(meta) if meta.is_dir() => Err(format!("cannot write {shown}: it is a directory")),
+            Ok(meta) if !meta.is_file() => Ok(Some(Target::Special {
+                shown: shown.clone(),
+            })),
+            Ok(_) => {
+                // the permission File::create would have checked: a read-only file stays so
+                OpenOptions::new().write(true).open(shown).map_err(cannot)?;
+                let path = fs::canonicalize(shown).map_err(cannot)?;
+                Ok(Some(Target::File {
+                    shown: shown.clone(),
+                    path,
+                }))
+            }
+            Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(Some(Target::File {
+                shown: shown.clone(),
+                path: PathBuf::from(shown),
+            })),
+            Err(e) => Err(cannot(e)),
+        }
+    }
+
+    /// Opens the target and writes the header: the first byte any reader sees.
+    fn open(self) -> Result<Sink, CliError> {
+        let mut sink = match self {
+            Target::Stdout => Sink::Stdout(BufWriter::new(io::stdout().lock())),
+            Target::Special { shown } => Sink::Special(BufWriter::new(
+                OpenOptions::new()
+                    .write(true)
+                    .open(&shown)
+                    .map_err(|e| format!("cannot write {shown}: {e}"))?,
+            )),
+            Target::File { shown, path } => {
+                let mut name = path.file_name().unwrap_or_default().to_os_string();
+                name.push(format!(".tmp-{}", std::process::id()));
+                let temporary = Temporary {
+                    path: path.with_file_name(name),
+                    keep: false,
+                };
+                let file = File::create(&temporary.path).map_err(|e| {
+                    format!(
+                        "cannot write {shown} (through {}): {e}",
+                        temporary.path.display()
+                    )
+                })?;
+                if let Ok(meta) = fs::metadata(&path) {
+                    // the replacement keeps the mode of the file it replaces
+                    let _ = fs::set_permissions(&temporary.path, meta.permissions());
+                }
+                Sink::File {
+                    writer: BufWriter::new(file),
+                    temporary,
+                    shown,
+                    path,
+                }
+            }
+        };
+        writeln!(sink.writer(), "{}", output_header()).map_err(|e| write_error("the CSV", e))?;
+        Ok(sink)
+    }
+}
+
+/// An open `--out`.
+enum Sink {
+    Stdout(BufWriter<io::StdoutLock<'static>>),
+    Special(BufWriter<File>),
+    File {
+        writer: BufWriter<File>,
+        temporary: Temporary,
+        shown: String,
+        path: PathBuf,
+    },
+}
+
+impl Sink {
+    fn writer(&mut self) -> &mut dyn Write {
+        match self {
+            Sink::Stdout(w) => w,
+            Sink::Special(w) => w,
+            Sink::File { writer, .. } => writer,
+        }
+    }
+
+    /// Completes the CSV: flushed, and a file renamed over its target.
+    fn commit(self) -> Result<(), CliError> {
+        match self {
+            Sink::Stdout(mut w) => w.flush().map_err(|e| write_error("the CSV", e)),
+            Sink::Special(mut w) => w.flush().map_err(|e| write_error("the CSV", e)),
+            Sink::File {
+                writer,
+                mut temporary,
+                shown,
+                path,
+            } => {
+                let failed = |e: io::Error| CliError::from(format!("writing {shown} failed: {e}"));
+                let file = writer.into_inner().map_err(|e| failed(e.into_error()))?;
+                // on disk before it replaces the old file, which a crash must not leave empty
+                file.sync_all().map_err(failed)?;
+                fs::rename(&temporary.path, &path).map_err(failed)?;
+                temporary.keep = true;
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Runs `sim` over `times` with `inputs_at`, writing rows, showing progress and handing every
+/// row to `observe`; returns the last row.
 fn drive(
     sim: &mut Simulation,
     times: &[f64],
     inputs_at: impl FnMut(usize, f64) -> Inputs,
-    out: &mut Option<Box<dyn Write>>,
+    out: &mut Option<Sink>,
     progress: &mut Progress,
+    mut observe: impl FnMut(&Row),
 ) -> Result<Row, CliError> {
     let mut last = None;
     let mut io_error = None;
@@ -431,42 +694,158 @@ fn drive(
             );
         }
         if let (Some(w), None) = (out.as_mut(), &io_error) {
-            if let Err(e) = write_row(w, row) {
+            if let Err(e) = write_row(&mut w.writer(), row) {
                 io_error = Some(e);
             }
         }
+        observe(row);
         count += 1;
         progress.update(count, total);
         last = Some(*row);
     })
-    .map_err(|e| format!("simulation failed at t = {}: {e}", sim.time()))?;
+    .map_err(|e| {
+        format!(
+            "simulation failed at t = {:e} s: {}",
+            sim.time(),
+            simulation_message(&e)
+        )
+    })?;
     if let Some(e) = io_error {
         return Err(write_error("the CSV", e));
     }
-    Ok(last.expect("a time grid has at least one point"))
+    // every grid and every accepted file has two points or more
+    Ok(last.expect("a run has at least one point"))
 }
 
-/// The summary of a run, to `w` (stdout, or stderr when the CSV goes to stdout).
-fn print_summary(
-    w: &mut dyn Write,
-    label: &str,
-    row: &Row,
-    nrmse: &[(String, f64)],
-    sim: &Simulation,
-) -> io::Result<()> {
+/// An NRMSE for the summary: a percentage, or why there is none. A number for an empty window
+/// would read as a perfect fit.
+fn nrmse_text(squared_error: f64, squared_target: f64, count: u64) -> String {
+    let ratio = (squared_error / squared_target).sqrt();
+    if count == 0 {
+        "n/a (no identifier sample in this window)".into()
+    } else if squared_target == 0.0 {
+        "n/a (the target force is 0 throughout)".into()
+    } else if !ratio.is_finite() {
+        "n/a (the squared errors overflow floating point)".into()
+    } else {
+        format!("{:.3} %", 100.0 * ratio)
+    }
+}
+
+fn window_nrmse(sim: &Simulation) -> Vec<(String, String)> {
+    sim.error_window()
+        .map(|w: &ErrorWindow| {
+            vec![(
+                format!("over {}-{} s", w.from, w.to),
+                nrmse_text(w.sum_squared_error, w.sum_squared_target, w.count),
+            )]
+        })
+        .unwrap_or_default()
+}
+
+/// The sums of [`scenario::paper_exp2_nrmse`], gathered row by row so that a run keeps no rows
+/// in memory: the row at t carries the sample at t − Ts, the first row none, and the first
+/// [`paper_exp2::SETTLE`] s of each voltage are left out.
+struct Exp2Error {
+    sample_period: f64,
+    first: bool,
+    squared_error: [f64; 3],
+    squared_target: [f64; 3],
+    count: [u64; 3],
+}
+
+impl Exp2Error {
+    fn new(sample_period: f64) -> Self {
+        Exp2Error {
+            sample_period,
+            first: true,
+            squared_error: [0.0; 3],
+            squared_target: [0.0; 3],
+            count: [0; 3],
+        }
+    }
+
+    fn add(&mut self, r: &Row) {
+        if std::mem::take(&mut self.first) {
+            return;
+        }
+        let t_sample = r.time - self.sample_period;
+        let s = paper_exp2::segment(t_sample);
+        if t_sample - s as f64 * paper_exp2::SEGMENT >= paper_exp2::SETTLE {
+            let target = r.outputs.f_hat + r.outputs.f_error;
+            self.squared_error[s] += r.outputs.f_error * r.outputs.f_error;
+            self.squared_target[s] += target * target;
+            self.count[s] += 1;
+        }
+    }
+
+    fn lines(&self) -> Vec<(String, String)> {
+        (0..3)
+            .map(|s| {
+                (
+                    format!("at {} V", paper_exp2::VOLTAGES[s]),
+                    nrmse_text(self.squared_error[s], self.squared_target[s], self.count[s]),
+                )
+            })
+            .collect()
+    }
+}
+
+/// What the summary says besides the estimate.
+struct Summary<'a> {
+    label: &'a str,
+    /// (window, NRMSE text) lines.
+    nrmse: Vec<(String, String)>,
+    /// Why identification was off and what the estimate is then, when it was off.
+    frozen: Option<&'static str>,
+    /// Whether the command simulated the plant (not `identify`, whose force is measured).
+    plant: bool,
+    /// Whether to say how many samples were skipped (input files: dropouts).
+    skipped: bool,
+}
+
+/// The summary of a run (to stdout, or stderr when the CSV goes to stdout).
+fn summary_text(s: &Summary, row: &Row, sim: &Simulation) -> String {
+    use std::fmt::Write as _;
+    let mut w = String::new();
     let o = &row.outputs;
-    writeln!(w, "{label}: t = {} s", row.time)?;
-    if sim.bank().is_none() && sim.bw().is_none() {
-        writeln!(
+    let _ = writeln!(w, "{}: t = {} s", s.label, row.time);
+    let paper = sim.bank().is_none() && sim.bw().is_none();
+    if let Some(what) = s.frozen {
+        let _ = writeln!(
+            w,
+            "  identification off: {what}{}",
+            if paper {
+                "; sigma0..a1 are Eq. (17) of it (sigma1 = theta4 - sigma2)"
+            } else {
+                ""
+            }
+        );
+    }
+    if paper {
+        let recovered = &sim.identifier().recovered;
+        // Eq. (17)'s ratios have no value when their denominator vanishes (e.g. at θ̂ = 0):
+        // the CSV holds the last valid one, the summary says so instead of printing it
+        let a0 = if recovered.a0_valid {
+            format!("{:.6e} V/N", o.a0)
+        } else {
+            "n/a (theta2/(theta1*sigma1) undefined)".into()
+        };
+        let a1 = if recovered.a1_valid {
+            format!("{:.6e} 1/V", o.a1)
+        } else {
+            "n/a (theta3/theta2 undefined)".into()
+        };
+        let _ = writeln!(
             w,
             "  theta_hat = [{:.6e}, {:.6e}, {:.6e}, {:.6e}]",
             o.theta[0], o.theta[1], o.theta[2], o.theta[3]
-        )?;
-        writeln!(
+        );
+        let _ = writeln!(
             w,
-            "  sigma0 = {:.6e} N/(m V), sigma1 = {:.6e} N s/m, a0 = {:.6e} V/N, a1 = {:.6e} 1/V",
-            o.sigma0, o.sigma1, o.a0, o.a1
-        )?;
+            "  sigma0 = {:.6e} N/(m V), sigma1 = {:.6e} N s/m, a0 = {a0}, a1 = {a1}",
+            o.sigma0, o.sigma1
+        );
     }
     // The banks' recovered quantities at three voltages (docs/model.md §7-8); the paper's model
     // reports its θ̂ and Eq. (17) above instead.
@@ -481,7 +860,7 @@ fn print_summary(
     };
     if let Some(label) = label {
         let [r0, r1, r2] = [0.0, 1.0, 2.25].map(|v| sim.sliding_at(v));
-        writeln!(
+        let _ = writeln!(
             w,
             "  {label}: F_y = {:.1} / {:.1} / {:.1} N and c = {:.1} / {:.1} / {:.1} N s/m \
              at 0 / 1 / 2.25 V, k = {:.1} N/m, f0 = {:.2} N",
@@ -493,194 +872,279 @@ fn print_summary(
             r2.post_yield_damping,
             r0.stiffness,
             r0.force_offset
-        )?;
+        );
     }
-    for (what, value) in nrmse {
-        writeln!(w, "  force NRMSE {what}: {:.3} %", 100.0 * value)?;
+    for (what, value) in &s.nrmse {
+        let _ = writeln!(w, "  force NRMSE {what}: {value}");
     }
-    let stats = sim.integrator_stats();
-    let samples = sim.sample_counts().0.max(1) as f64;
-    writeln!(
+    if s.plant {
+        let stats = sim.integrator_stats();
+        let samples = sim.sample_counts().0.max(1) as f64;
+        let _ = writeln!(
             w,
-        "  plant integrator ({}): {:.2} RHS and {:.2} Jacobian evaluations per sample, {} rejected steps",
-        sim.config().method.name(),
-        stats.rhs_evaluations as f64 / samples,
-        stats.jacobian_evaluations as f64 / samples,
-        stats.rejected_steps
-    )?;
-    Ok(())
+            "  plant integrator ({}): {:.2} RHS and {:.2} Jacobian evaluations per sample, {} \
+             rejected steps",
+            sim.config().method.name(),
+            stats.rhs_evaluations as f64 / samples,
+            stats.jacobian_evaluations as f64 / samples,
+            stats.rejected_steps
+        );
+    }
+    let skipped = sim.sample_counts().1;
+    if s.skipped && skipped > 0 {
+        let _ = writeln!(
+            w,
+            "  {skipped} samples skipped (non-finite force, or an RLS update beyond floating \
+             point)"
+        );
+    }
+    w
 }
 
-fn window_label(sim: &Simulation) -> Vec<(String, f64)> {
-    sim.error_window()
-        .map(|w| vec![(format!("over {}-{} s", w.from, w.to), w.nrmse())])
-        .unwrap_or_default()
+/// Completes the CSV, then prints the summary (after: a summary that cannot be written must
+/// not cost the CSV).
+fn finish(
+    out: Option<Sink>,
+    options: &Options,
+    summary: impl FnOnce() -> String,
+) -> Result<(), CliError> {
+    if let Some(sink) = out {
+        sink.commit()?;
+    }
+    if options.quiet {
+        return Ok(());
+    }
+    let text = summary();
+    let result = if options.out.as_deref() == Some("-") {
+        io::stderr().write_all(text.as_bytes())
+    } else {
+        let mut stdout = io::stdout();
+        stdout
+            .write_all(text.as_bytes())
+            .and_then(|()| stdout.flush())
+    };
+    result.map_err(|e| write_error("the summary", e))
+}
+
+fn simulation_error(e: SimulationError) -> CliError {
+    simulation_message(&e).into()
+}
+
+/// What the estimate is when identification is off, in a run that is not experiment 2.
+fn frozen(config: &Config) -> Option<&'static str> {
+    (!config.identifier.enabled).then_some("the estimate is the start value (--freeze), not fitted")
+}
+
+/// A scenario whose inputs are a function of time, with its NRMSE window.
+fn run_scenario(
+    options: &Options,
+    name: &'static str,
+    duration: f64,
+    inputs: fn(f64) -> Inputs,
+    (from, to): (f64, f64),
+) -> Result<(), CliError> {
+    let target = Target::check(&options.out)?;
+    let times = scenario_grid(name, duration, options.step)?;
+    check_samples_per_step(options.step, &options.config)?;
+    let mut sim = Simulation::new(options.config, 0.0, inputs(0.0)).map_err(simulation_error)?;
+    sim.track_error(from, to);
+    let mut out = target.map(Target::open).transpose()?;
+    let mut progress = Progress::new(options.quiet, name);
+    let last = drive(
+        &mut sim,
+        &times,
+        |_, t| inputs(t),
+        &mut out,
+        &mut progress,
+        |_| {},
+    )?;
+    let summary = Summary {
+        label: name,
+        nrmse: window_nrmse(&sim),
+        frozen: frozen(&options.config),
+        plant: true,
+        skipped: false,
+    };
+    finish(out, options, || summary_text(&summary, &last, &sim))
+}
+
+/// Experiment 2: experiment 1 first (not written), then its estimate frozen (docs/model.md §5).
+fn run_paper_exp2(options: &Options) -> Result<(), CliError> {
+    let target = Target::check(&options.out)?;
+    let times2 = scenario_grid("paper-exp2", paper_exp2::DURATION, options.step)?;
+    let times1 = scenario_grid(
+        "paper-exp1 (which paper-exp2 runs first)",
+        paper_exp1::DURATION,
+        options.step,
+    )?;
+    let config = options.config;
+    check_samples_per_step(options.step, &config)?;
+    let mut exp1 =
+        Simulation::new(config, 0.0, paper_exp1::inputs(0.0)).map_err(simulation_error)?;
+    let mut progress = Progress::new(options.quiet, "paper-exp1");
+    let mut done = 0;
+    scenario::run(
+        &mut exp1,
+        &times1,
+        |_, t| paper_exp1::inputs(t),
+        |_| {
+            done += 1;
+            progress.update(done, times1.len());
+        },
+    )
+    .map_err(|e| {
+        format!(
+            "paper-exp1 (before paper-exp2) failed at t = {:e} s: {}",
+            exp1.time(),
+            simulation_message(&e)
+        )
+    })?;
+    let config2 = scenario::frozen_config(config, &exp1.outputs());
+    let mut sim =
+        Simulation::new(config2, 0.0, paper_exp2::inputs(0.0)).map_err(simulation_error)?;
+    let mut out = target.map(Target::open).transpose()?;
+    let mut progress = Progress::new(options.quiet, "paper-exp2");
+    let mut error = Exp2Error::new(config.identifier.sample_period);
+    let last = drive(
+        &mut sim,
+        &times2,
+        |_, t| paper_exp2::inputs(t),
+        &mut out,
+        &mut progress,
+        |r| error.add(r),
+    )?;
+    let summary = Summary {
+        label: "paper-exp2",
+        nrmse: error.lines(),
+        frozen: Some(if config.identifier.enabled {
+            "paper-exp2 holds the estimate paper-exp1 ended with"
+        } else {
+            "the estimate is the start value (--freeze: paper-exp1 held it too), not fitted"
+        }),
+        plant: true,
+        skipped: false,
+    };
+    finish(out, options, || summary_text(&summary, &last, &sim))
+}
+
+/// `simulate --inputs FILE` and `identify --data FILE`.
+fn run_file(options: &Options, path: &str) -> Result<(), CliError> {
+    let identify = matches!(options.mode, Mode::Identify(_));
+    let config = options.config;
+    let target = Target::check(&options.out)?;
+    let text = fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
+    let col = |name, required, allow_non_finite| Column {
+        name,
+        required,
+        allow_non_finite,
+    };
+    let force_name = if identify { "F" } else { "F_measured" };
+    let measured = config.identifier.source == ForceSource::Measured;
+    let mut table = read_table(
+        &text,
+        &[
+            col("time", true, false),
+            col("x", true, false),
+            col("xdot", true, false),
+            col("v", true, false),
+            col(force_name, measured, true),
+            col("F_desired", false, false),
+        ],
+    )
+    .map_err(|e| format!("{path}: {e}"))?;
+    if let Some(force) = table.columns[4].as_mut() {
+        // the help promises that any non-finite force is a dropout; the model takes NaN as one
+        // and refuses an infinite force
+        for f in force.iter_mut().filter(|f| f.is_infinite()) {
+            *f = f64::NAN;
+        }
+    }
+    let c = |k: usize| table.columns[k].as_deref();
+    let (time, x, xdot, v) = (c(0).unwrap(), c(1).unwrap(), c(2).unwrap(), c(3).unwrap());
+    let (force, desired) = (c(4), c(5));
+    let inputs_at = |i: usize, _t: f64| Inputs {
+        x: x[i],
+        xdot: xdot[i],
+        v: v[i],
+        f_measured: force.map_or(0.0, |f| f[i]),
+        f_desired: desired.map_or(0.0, |f| f[i]),
+    };
+    let mut sim =
+        Simulation::new(config, time[0], inputs_at(0, time[0])).map_err(simulation_error)?;
+    // Every row through the model's own input check on a copy, before the first byte of the
+    // CSV: a bad value on line 90 000 must not leave a truncated CSV on stdout.
+    let mut probe = sim.clone();
+    for (i, &t) in time.iter().enumerate() {
+        probe.set_inputs(inputs_at(i, t)).map_err(|e| {
+            format!(
+                "{path}: line {}: {}",
+                table.lines[i],
+                simulation_message(&e)
+            )
+        })?;
+    }
+    let longest = time.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    check_samples_per_step(longest, &config).map_err(|e| format!("{path}: {e}"))?;
+    let t_end = *time.last().unwrap();
+    sim.track_error((t_end - 30.0).max(time[0]), t_end);
+    let mut out = target.map(Target::open).transpose()?;
+    let mut progress = Progress::new(
+        options.quiet,
+        if identify { "identify" } else { "simulate" },
+    );
+    let last = drive(&mut sim, time, inputs_at, &mut out, &mut progress, |_| {})?;
+    let (samples, skipped, _) = sim.sample_counts();
+    if identify && samples == skipped {
+        // nothing was fitted: a summary would present the start values as a result
+        return Err(if samples == 0 {
+            format!(
+                "{path}: its {:e} s hold no identifier sample (--sample-period {:e} s): \
+                 nothing identified",
+                t_end - time[0],
+                config.identifier.sample_period
+            )
+        } else {
+            format!(
+                "{path}: all {samples} identifier samples were skipped (non-finite force F, or an \
+                 RLS update beyond floating point): nothing identified"
+            )
+        }
+        .into());
+    }
+    let summary = Summary {
+        label: path,
+        nrmse: window_nrmse(&sim),
+        frozen: frozen(&config),
+        plant: !identify,
+        skipped: true,
+    };
+    finish(out, options, || summary_text(&summary, &last, &sim))
 }
 
 fn run(options: Options) -> Result<(), CliError> {
-    let mut out = open_out(&options.out)?;
-    // the summary goes where the CSV does not
-    let mut summary: Box<dyn Write> = if options.out.as_deref() == Some("-") {
-        Box::new(io::stderr())
-    } else {
-        Box::new(io::stdout())
-    };
-    let summary_error = |e| write_error("the summary", e);
-    let config = options.config;
-    let quiet = options.quiet;
     match &options.mode {
-        Mode::Scenario(name) if name == "paper-exp1" => {
-            let times = scenario::time_grid(scenario::paper_exp1::DURATION, options.step);
-            let mut sim = Simulation::new(config, 0.0, scenario::paper_exp1::inputs(0.0))
-                .map_err(|e| e.to_string())?;
-            let (from, to) = scenario::paper_exp1::NRMSE_WINDOW;
-            sim.track_error(from, to);
-            let mut progress = Progress::new(quiet, "paper-exp1");
-            let last = drive(
-                &mut sim,
-                &times,
-                |_, t| scenario::paper_exp1::inputs(t),
-                &mut out,
-                &mut progress,
-            )?;
-            if !quiet {
-                print_summary(
-                    &mut *summary,
-                    "paper-exp1",
-                    &last,
-                    &window_label(&sim),
-                    &sim,
-                )
-                .map_err(summary_error)?;
-            }
-        }
-        Mode::Scenario(name) if name == "paper-exp2" => {
-            // θ̂ frozen at the end of experiment 1 (docs/model.md §5).
-            let (_, exp1) =
-                scenario::run_paper_exp1(config, options.step).map_err(|e| e.to_string())?;
-            let config2 = scenario::frozen_config(config, &exp1.outputs());
-            let times = scenario::time_grid(scenario::paper_exp2::DURATION, options.step);
-            let mut sim = Simulation::new(config2, 0.0, scenario::paper_exp2::inputs(0.0))
-                .map_err(|e| e.to_string())?;
-            let mut rows = Vec::with_capacity(times.len());
-            let mut progress = Progress::new(quiet, "paper-exp2");
-            let mut total = 0;
-            scenario::run(
-                &mut sim,
-                &times,
-                |_, t| scenario::paper_exp2::inputs(t),
-                |r| {
-                    rows.push(*r);
-                    total += 1;
-                    progress.update(total, times.len());
-                },
-            )
-            .map_err(|e| e.to_string())?;
-            if let Some(w) = out.as_mut() {
-                for r in &rows {
-                    write_row(w, r).map_err(|e| write_error("the CSV", e))?;
-                }
-            }
-            if !quiet {
-                let nrmse = scenario::paper_exp2_nrmse(&rows, config.identifier.sample_period);
-                let labelled: Vec<(String, f64)> = scenario::paper_exp2::VOLTAGES
-                    .iter()
-                    .zip(nrmse)
-                    .map(|(v, e)| (format!("at {v} V"), e))
-                    .collect();
-                print_summary(
-                    &mut *summary,
-                    "paper-exp2",
-                    rows.last().unwrap(),
-                    &labelled,
-                    &sim,
-                )
-                .map_err(summary_error)?;
-            }
-        }
-        Mode::Scenario(name) if name == "broadband" => {
-            let times = scenario::time_grid(scenario::broadband::DURATION, options.step);
-            let mut sim = Simulation::new(config, 0.0, scenario::broadband::inputs(0.0))
-                .map_err(|e| e.to_string())?;
-            let (from, to) = scenario::broadband::NRMSE_WINDOW;
-            sim.track_error(from, to);
-            let mut progress = Progress::new(quiet, "broadband");
-            let last = drive(
-                &mut sim,
-                &times,
-                |_, t| scenario::broadband::inputs(t),
-                &mut out,
-                &mut progress,
-            )?;
-            if !quiet {
-                print_summary(&mut *summary, "broadband", &last, &window_label(&sim), &sim)
-                    .map_err(summary_error)?;
-            }
-        }
-        Mode::Scenario(other) => {
-            return Err(
+        Mode::Scenario(name) => match name.as_str() {
+            "paper-exp1" => run_scenario(
+                &options,
+                "paper-exp1",
+                paper_exp1::DURATION,
+                paper_exp1::inputs,
+                paper_exp1::NRMSE_WINDOW,
+            ),
+            "paper-exp2" => run_paper_exp2(&options),
+            "broadband" => run_scenario(
+                &options,
+                "broadband",
+                broadband::DURATION,
+                broadband::inputs,
+                broadband::NRMSE_WINDOW,
+            ),
+            other => Err(
                 format!("unknown scenario `{other}` (paper-exp1, paper-exp2, broadband)").into(),
-            )
-        }
-        Mode::Inputs(path) | Mode::Identify(path) => {
-            let identify = matches!(options.mode, Mode::Identify(_));
-            let text =
-                std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
-            let col = |name, required, allow_non_finite| Column {
-                name,
-                required,
-                allow_non_finite,
-            };
-            let force_name = if identify { "F" } else { "F_measured" };
-            let measured = config.identifier.source == ForceSource::Measured;
-            let table = read_table(
-                &text,
-                &[
-                    col("time", true, false),
-                    col("x", true, false),
-                    col("xdot", true, false),
-                    col("v", true, false),
-                    col(force_name, measured, true),
-                    col("F_desired", false, false),
-                ],
-            )
-            .map_err(|e| format!("{path}: {e}"))?;
-            let c = |k: usize| table.columns[k].as_deref();
-            let (time, x, xdot, v) = (c(0).unwrap(), c(1).unwrap(), c(2).unwrap(), c(3).unwrap());
-            let (force, desired) = (c(4), c(5));
-            let inputs_at = |i: usize, _t: f64| Inputs {
-                x: x[i],
-                xdot: xdot[i],
-                v: v[i],
-                f_measured: force.map_or(0.0, |f| f[i]),
-                f_desired: desired.map_or(0.0, |f| f[i]),
-            };
-            let mut sim = Simulation::new(config, time[0], inputs_at(0, time[0]))
-                .map_err(|e| e.to_string())?;
-            let t_end = *time.last().unwrap();
-            sim.track_error((t_end - 30.0).max(time[0]), t_end);
-            let mut progress = Progress::new(quiet, if identify { "identify" } else { "simulate" });
-            let last = drive(&mut sim, time, inputs_at, &mut out, &mut progress)?;
-            if !quiet {
-                print_summary(&mut *summary, path, &last, &window_label(&sim), &sim)
-                    .map_err(summary_error)?;
-                let skipped = sim.sample_counts().1;
-                if skipped > 0 {
-                    writeln!(
-                        summary,
-                        "  {skipped} samples skipped (non-finite force, or an RLS update \
-                         beyond floating point)"
-                    )
-                    .map_err(summary_error)?;
-                }
-            }
-        }
+            ),
+        },
+        Mode::Inputs(path) | Mode::Identify(path) => run_file(&options, path),
     }
-    if let Some(mut w) = out {
-        w.flush().map_err(|e| write_error("the CSV", e))?;
-    }
-    summary.flush().map_err(summary_error)?;
-    Ok(())
 }
 
 fn main() -> ExitCode {
