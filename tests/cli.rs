@@ -452,3 +452,70 @@ fn paper_exp2_nrmse_is_the_librarys() {
     }
     assert!(out.contains("paper-exp2 holds the estimate"), "{out}");
 }
+
+fn repository() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The README's `--inputs` and `identify --data` lines run as written, from the repository's
+/// root, with the sample files of examples/data.
+#[test]
+fn readme_input_file_lines_run_as_written() {
+    let readme = std::fs::read_to_string(repository().join("README.md")).unwrap();
+    let lines: Vec<&str> = readme
+        .lines()
+        .filter(|l| l.starts_with("target/release/mrdamper "))
+        .filter(|l| l.contains(" --inputs ") || l.contains("identify --data "))
+        .collect();
+    assert!(lines.iter().any(|l| l.contains(" --inputs ")), "{lines:?}");
+    assert!(
+        lines.iter().any(|l| l.contains("identify --data ")),
+        "{lines:?}"
+    );
+    for line in lines {
+        let command = line.split(" #").next().unwrap();
+        let args: Vec<&str> = command.split_whitespace().skip(1).collect();
+        let o = Command::new(env!("CARGO_BIN_EXE_mrdamper"))
+            .args(&args)
+            .current_dir(repository())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "README: {line}\n{err}");
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains("force NRMSE over "), "README: {line}\n{out}");
+    }
+}
+
+/// examples/data/README.md's commands make the sample files, byte for byte.
+#[test]
+fn sample_files_are_what_their_readme_makes() {
+    let data = repository().join("examples/data");
+    let readme = std::fs::read_to_string(data.join("README.md")).unwrap();
+    let dir = temp_dir().join("sample-data");
+    std::fs::create_dir_all(&dir).unwrap();
+    let commands: Vec<&str> = readme
+        .lines()
+        .filter(|l| l.starts_with("target/release/mrdamper "))
+        .collect();
+    assert_eq!(commands.len(), 2, "{readme}");
+    for line in commands {
+        let line = line
+            .replacen("target/release/mrdamper", env!("CARGO_BIN_EXE_mrdamper"), 1)
+            .replace("> examples/data/", &format!("> {}/", dir.display()));
+        let o = Command::new("sh").args(["-c", &line]).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{line}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    for name in ["run.csv", "lab.csv"] {
+        let shipped = std::fs::read(data.join(name)).unwrap();
+        assert!(shipped.len() < 200_000, "{name}: {} bytes", shipped.len());
+        assert!(
+            shipped == std::fs::read(dir.join(name)).unwrap(),
+            "{name} is not what examples/data/README.md makes"
+        );
+    }
+}
