@@ -132,8 +132,26 @@ impl fmt::Display for ParameterError {
         write!(
             f,
             "invalid parameter {} = {}: must be finite and {}",
-            self.name, self.value, self.valid
+            self.name,
+            Number(self.value),
+            self.valid
         )
+    }
+}
+
+/// A number in a message: as `{}` writes it where that is short (0 and 1e-4 ≤ |x| < 1e16),
+/// otherwise in exponent form (`{}` writes 1e300 with 301 digits, 1e-9 as 0.000000001).
+#[derive(Clone, Copy, Debug)]
+pub struct Number(pub f64);
+
+impl fmt::Display for Number {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let magnitude = self.0.abs();
+        if magnitude == 0.0 || !magnitude.is_finite() || (1e-4..1e16).contains(&magnitude) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
     }
 }
 
@@ -237,5 +255,38 @@ impl PlantParameters {
             "eta" => &mut self.eta,
             _ => return None,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        let cases = [
+            (0.0, "0"),
+            (-1.5, "-1.5"),
+            (2100.0, "2100"),
+            (1e300, "1e300"),
+            (-1e300, "-1e300"),
+            (1e-9, "1e-9"),
+            (0.001, "0.001"),
+            (1e16, "1e16"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+        ];
+        for (x, text) in cases {
+            assert_eq!(Number(x).to_string(), text);
+        }
+        let e = ParameterError {
+            name: "c0a",
+            value: 1e300,
+            valid: "> 0",
+        };
+        assert_eq!(
+            e.to_string(),
+            "invalid parameter c0a = 1e300: must be finite and > 0"
+        );
     }
 }

@@ -8,7 +8,7 @@ use super::identify::paper::{
 };
 use super::identify::{IdentifierModel, Running, Settings, SlidingValues, SteadyMap};
 use super::integrator::{Dopri5, IntegrationError, IntegratorStats};
-use super::params::{check, ParameterError, PlantParameters};
+use super::params::{check, Number, ParameterError, PlantParameters};
 use super::plant::{DecayMemo, PlantState, VoltageRamp};
 use super::plant_ode::{PlantObserverSegment, PlantSegment};
 use super::rosenbrock::{Rosenbrock4, StiffSystem};
@@ -493,34 +493,45 @@ impl fmt::Display for SimulationError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SimulationError::NonFiniteInput { name, value } => {
-                write!(f, "input {name} = {value} is not finite")
+                write!(f, "input {name} = {} is not finite", Number(*value))
             }
             SimulationError::InputOutOfRange { name, value } => write!(
                 f,
-                "input {name} = {value} is beyond ±{INPUT_LIMIT:e}, where the model's forces \
-                 would overflow (SI units: m, m/s, V, N)"
+                "input {name} = {} is beyond ±{INPUT_LIMIT:e}, where the model's forces \
+                 would overflow (SI units: m, m/s, V, N)",
+                Number(*value)
             ),
             SimulationError::ExtrapolatedOutOfRange { name, value, h } => write!(
                 f,
                 "input {name}, extrapolated over the step (x by xdot, the others by their \
-                 derivatives), reaches {value} at the end of a step of {h} s, beyond \
+                 derivatives), reaches {} at the end of a step of {} s, beyond \
                  ±{INPUT_LIMIT:e}, where the model's forces would overflow (SI units: m, m/s, \
-                 V, N)"
+                 V, N)",
+                Number(*value),
+                Number(*h)
             ),
             SimulationError::InconsistentState(what) => write!(f, "inconsistent state: {what}"),
             SimulationError::NotTheCurrentTime { t, time } => write!(
                 f,
-                "currentCommunicationPoint = {t} is not the FMU's time {time} (steps must follow \
-                 each other; to go back, use fmi2SetFMUstate)"
+                "currentCommunicationPoint = {} is not the FMU's time {} (steps must follow \
+                 each other; to go back, use fmi2SetFMUstate)",
+                Number(*t),
+                Number(*time)
             ),
             SimulationError::StepTooLong { h, sample_period } => write!(
                 f,
-                "a step of {h} s would take {:.3e} identifier samples of {sample_period} s \
+                "a step of {} s would take {:.3e} identifier samples of {} s \
                  (at most {MAX_SAMPLES_PER_STEP:e} per step): split it",
-                h / sample_period
+                Number(*h),
+                h / sample_period,
+                Number(*sample_period)
             ),
             SimulationError::InvalidStepSize(h) => {
-                write!(f, "communication step size {h} must be finite and > 0")
+                write!(
+                    f,
+                    "communication step size {} must be finite and > 0",
+                    Number(*h)
+                )
             }
             SimulationError::Parameter(e) => e.fmt(f),
             SimulationError::Integration(e) => e.fmt(f),

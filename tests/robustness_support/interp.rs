@@ -3197,10 +3197,11 @@ impl<'s, S: Source> Interp<'s, S> {
             format!("{ver:?} FreeFMUstate({a:?}) -> {s} {after:p}")
         });
         if self.settle(k, F::FreeFMUstate, s, ex, e0) == Outcome::Ok {
-            let misuse = matches!(a, HandleArg::StateAsAddress(_));
-            if misuse != (s == WARNING) {
+            // OK also for the state passed itself: freed, the warning only logged (fmusim
+            // stops at any status above OK)
+            if s != OK {
                 self.fail(format!(
-                    "FreeFMUstate({a:?}) returned {}: a warning is for the state passed itself, OK otherwise",
+                    "FreeFMUstate({a:?}) returned {}: a free that succeeds is OK, the state passed itself included",
                     status_of(ver, s)
                 ));
             }
