@@ -349,3 +349,47 @@ fn an_empty_error_window_is_not_a_perfect_fit() {
         "{err}"
     );
 }
+
+/// A sample period that would take hours (3.6e10 samples over experiment 1) is refused before
+/// the run, naming --sample-period; the bound is per run, so the same period passes on a run
+/// short enough.
+#[test]
+fn a_run_of_too_many_identifier_samples_is_refused() {
+    for scenario in ["paper-exp1", "paper-exp2", "broadband"] {
+        let o = bounded(
+            &[
+                "simulate",
+                "--scenario",
+                scenario,
+                "--sample-period",
+                "1e-9",
+            ]
+            .map(String::from),
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{scenario}: {err}");
+        assert!(
+            err.contains("--sample-period") && err.contains("at most 1e8 per run"),
+            "{scenario}: {err}"
+        );
+        assert!(o.stdout.is_empty(), "{scenario}: nothing written");
+    }
+    // 2e-7 s over a 0.01 s file: 5e4 samples, accepted
+    let mut csv = String::from("time,x,xdot,v\n");
+    for k in 0..=10 {
+        csv.push_str(&format!("{},0.001,0.02,1\n", k as f64 * 1e-3));
+    }
+    let path = std::env::temp_dir().join(format!("mrdamper-short-{}.csv", std::process::id()));
+    std::fs::write(&path, csv).unwrap();
+    let o = bounded(&[
+        "simulate".into(),
+        "--inputs".into(),
+        path.to_str().unwrap().into(),
+        "--sample-period".into(),
+        "2e-7".into(),
+        "--out".into(),
+        "/dev/null".into(),
+    ]);
+    std::fs::remove_file(&path).ok();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -469,6 +469,27 @@ fn check_samples_per_step(h: f64, config: &Config) -> Result<(), String> {
     Ok(())
 }
 
+/// Most identifier samples of one run: 1e8 are 28 hours of data at the default 1 ms, and minutes
+/// of work with the Bouc-Wen bank; a `--sample-period` that asks for more (1e-9 s over experiment
+/// 1 is 3.6e10 samples, hours) is a typo rather than a study.
+const MAX_SAMPLES_PER_RUN: f64 = 1e8;
+
+/// Refuses, before anything is written, a run of `span` seconds with more than
+/// [`MAX_SAMPLES_PER_RUN`] identifier samples.
+fn check_samples_per_run(span: f64, config: &Config) -> Result<(), String> {
+    let sample_period = config.identifier.sample_period;
+    let samples = span / sample_period;
+    if samples > MAX_SAMPLES_PER_RUN {
+        return Err(format!(
+            "--sample-period {sample_period:e} s makes {samples:.3e} identifier samples over \
+             {span:e} s (at most {MAX_SAMPLES_PER_RUN:e} per run): use --sample-period {:e} or \
+             longer",
+            span / MAX_SAMPLES_PER_RUN
+        ));
+    }
+    Ok(())
+}
+
 /// Most communication steps of one run: 1e7 rows are already a CSV of some 12 GB and minutes of
 /// work, a step that asks for more is a typo rather than a study, and at 1e-9 s the time grid
 /// alone would not fit in memory (the FMU draws the same line at 1e7 samples per step).
@@ -946,6 +967,7 @@ fn run_scenario(
     let target = Target::check(&options.out)?;
     let times = scenario_grid(name, duration, options.step)?;
     check_samples_per_step(options.step, &options.config)?;
+    check_samples_per_run(duration, &options.config)?;
     let mut sim = Simulation::new(options.config, 0.0, inputs(0.0)).map_err(simulation_error)?;
     sim.track_error(from, to);
     let mut out = target.map(Target::open).transpose()?;
@@ -979,6 +1001,7 @@ fn run_paper_exp2(options: &Options) -> Result<(), CliError> {
     )?;
     let config = options.config;
     check_samples_per_step(options.step, &config)?;
+    check_samples_per_run(paper_exp1::DURATION + paper_exp2::DURATION, &config)?;
     let mut exp1 =
         Simulation::new(config, 0.0, paper_exp1::inputs(0.0)).map_err(simulation_error)?;
     let mut progress = Progress::new(options.quiet, "paper-exp1");
@@ -1086,6 +1109,7 @@ fn run_file(options: &Options, path: &str) -> Result<(), CliError> {
     let longest = time.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     check_samples_per_step(longest, &config).map_err(|e| format!("{path}: {e}"))?;
     let t_end = *time.last().unwrap();
+    check_samples_per_run(t_end - time[0], &config).map_err(|e| format!("{path}: {e}"))?;
     sim.track_error((t_end - 30.0).max(time[0]), t_end);
     let mut out = target.map(Target::open).transpose()?;
     let mut progress = Progress::new(
