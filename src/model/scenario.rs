@@ -131,9 +131,19 @@ pub struct Row {
 }
 
 /// The communication points 0, h, 2h, … up to `duration` (computed as i·h, not accumulated).
+/// Where h does not divide the duration (to rounding), the last step is shorter and ends at
+/// `duration`: the grid never runs past it (h = 20 s over 36 s is 0, 20, 36, not 0, 20, 40).
 pub fn time_grid(duration: f64, step: f64) -> Vec<f64> {
-    let steps = (duration / step).round() as usize;
-    (0..=steps).map(|i| i as f64 * step).collect()
+    let ratio = duration / step;
+    let whole = ratio.round();
+    if (ratio - whole).abs() <= 1e-9 * whole.max(1.0) {
+        return (0..=whole as usize).map(|i| i as f64 * step).collect();
+    }
+    let mut times: Vec<f64> = (0..=ratio.floor() as usize)
+        .map(|i| i as f64 * step)
+        .collect();
+    times.push(duration);
+    times
 }
 
 /// Runs `sim` over the communication points `times` (the first is the simulation's current
@@ -257,4 +267,21 @@ pub fn paper_exp2_nrmse(rows: &[Row], sample_period: f64) -> [f64; 3] {
         }
     }
     [0, 1, 2].map(|i| (err[i] / tgt[i]).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_grid_ends_at_the_duration() {
+        assert_eq!(time_grid(36.0, 20.0), vec![0.0, 20.0, 36.0]);
+        assert_eq!(time_grid(1.0, 0.25), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        let fine = time_grid(36.0, 1e-3);
+        assert_eq!(fine.len(), 36_001);
+        assert_eq!(fine[36_000], 36_000.0 * 1e-3, "i·h, as before");
+        let odd = time_grid(1.0, 0.3);
+        assert_eq!(odd.len(), 5);
+        assert_eq!(*odd.last().unwrap(), 1.0);
+    }
 }
