@@ -35,9 +35,10 @@
   fmiVersion="2.0"
   modelName="MRDamper"
   guid="{b3e9d1c4-6a27-4f85-8d0b-93c5e7a41f26}"
-  description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification of a LuGre model with voltage (Alvarez and Jimenez, IFAC 2002)"
+  description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification (identifier_model: 1 the LuGre model with voltage of Alvarez and Jimenez, IFAC 2002; 2 an observer bank; 3 a Bouc-Wen observer bank with online model selection) and its inverse, v_inverse, the voltage for a desired force"
   version="0.1.0"
   generationTool="mrdamper (hand-written modelDescription.xml, Rust cdylib)"
+  generationDateAndTime="2026-12-23T00:00:00Z"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 

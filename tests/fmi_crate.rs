@@ -46,6 +46,7 @@ fn fmu() -> &'static Path {
         for p in [
             "src",
             "build.rs",
+            "modeldesc",
             "Cargo.toml",
             "Cargo.lock",
             "modelDescription",

@@ -34,7 +34,7 @@ XSD = Path(fmpy.__file__).parent / "schema" / "fmi3" / "fmi3ModelDescription.xsd
 TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
 # The independent variable FMI 3.0 requires; the FMI 3.0 code answers fmi3GetFloat64 for it.
 TIME = {"name": "time", "valueReference": "999", "causality": "independent", "variability": "continuous", "unit": "s"}
-# FMI 2.0 wording in descriptions, as the FMI 3.0 file words it (build.rs FMI3_WORDING).
+# FMI 2.0 wording in descriptions, as the FMI 3.0 file words it (FMI3_WORDING, modeldesc/src/fmi3.rs).
 WORDING = {"fmi2SetupExperiment": "fmi3EnterInitializationMode"}
 # <CoSimulation> as the code implements it (FMI 3.0 has no input derivatives, no
 # canInterpolateInputs, canRunAsynchronuously, canNotUseMemoryManagementFunctions).

@@ -18,10 +18,11 @@
     FMI 3.0 requires.
   - ModelStructure by value reference: Output and InitialUnknown with the dependencies of the
     FMI 2.0 Outputs and InitialUnknowns, each line followed by the names. The Output dependencies
-    are inputs only, as in FMI 2.0, although FMI 3.0 would also admit parameters there
-    (docs/fmi3.md).
+    are the FMI 2.0 ones (inputs) followed by the parameters the output is computed from, which
+    FMI 3.0 counts among the knowns and FMI 2.0 cannot list (there they are in VendorAnnotations;
+    docs/fmi3.md).
   - Comments are those of the FMI 2.0 file but for its index comments; descriptions and comments in
-    FMI 3.0 wording (FMI3_WORDING in build.rs).
+    FMI 3.0 wording (FMI3_WORDING in modeldesc/src/fmi3.rs).
 
   Left out, with no FMI 3.0 counterpart:
   - numberOfEventIndicators: no event indicators in Co-Simulation.
@@ -34,8 +35,9 @@
   fmiVersion="3.0"
   modelName="MRDamper"
   instantiationToken="{b3e9d1c4-6a27-4f85-8d0b-93c5e7a41f26}"
-  description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification of a LuGre model with voltage (Alvarez and Jimenez, IFAC 2002)"
+  description="Magneto-rheological damper (Spencer et al. 1997 Bouc-Wen model) with online identification (identifier_model: 1 the LuGre model with voltage of Alvarez and Jimenez, IFAC 2002; 2 an observer bank; 3 a Bouc-Wen observer bank with online model selection) and its inverse, v_inverse, the voltage for a desired force"
   version="0.1.0"
+  generationDateAndTime="2026-12-23T00:00:00Z"
   generationTool="mrdamper build.rs, from modelDescription/modelDescription.xml (Rust cdylib)"
   variableNamingConvention="flat">
 

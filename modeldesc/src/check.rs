@@ -121,6 +121,8 @@ pub struct ModelDescription<'c> {
     /// `fmiModelDescription/@description` and `@version`, if given.
     pub(crate) description: Option<String>,
     pub(crate) version: Option<String>,
+    /// `fmiModelDescription/@generationDateAndTime`, if given (an xs:dateTime in UTC).
+    pub(crate) generation_date_and_time: Option<String>,
     pub(crate) model_identifier: String,
     pub(crate) generation_tool: String,
     pub(crate) start_time: f64,
@@ -240,6 +242,7 @@ pub fn check<'c>(text: &str, code: Code<'c>) -> Result<ModelDescription<'c>, Vec
             model_name,
             description: attr(root, "description"),
             version: attr(root, "version"),
+            generation_date_and_time: attr(root, "generationDateAndTime"),
             model_identifier,
             generation_tool,
             start_time,
@@ -279,6 +282,17 @@ fn check_root_attributes(root: Node, errors: &mut Errors) -> (String, String, St
     if generation_tool.is_empty() {
         errors.at(root, "generationTool is missing".into());
     }
+    if let Some(date) = root.attribute("generationDateAndTime") {
+        if !is_utc_date_time(date) {
+            errors.at(
+                root,
+                format!(
+                    "generationDateAndTime {date:?} must be an xs:dateTime in UTC, \
+                     YYYY-MM-DDThh:mm:ssZ"
+                ),
+            );
+        }
+    }
     if root.attribute("variableNamingConvention") != Some("flat") {
         errors.at(root, "variableNamingConvention must be \"flat\"".into());
     }
@@ -289,6 +303,42 @@ fn check_root_attributes(root: Node, errors: &mut Errors) -> (String, String, St
         );
     }
     (guid, model_name, generation_tool)
+}
+
+/// Whether `text` is YYYY-MM-DDThh:mm:ssZ with the fields in range (xs:dateTime, UTC, no
+/// fractional seconds: what importers display as the generation date).
+fn is_utc_date_time(text: &str) -> bool {
+    let b = text.as_bytes();
+    let digits = |range: std::ops::Range<usize>| -> Option<u32> {
+        let part = text.get(range)?;
+        if part.bytes().all(|c| c.is_ascii_digit()) {
+            part.parse().ok()
+        } else {
+            None
+        }
+    };
+    if b.len() != 20
+        || b[4] != b'-'
+        || b[7] != b'-'
+        || b[10] != b'T'
+        || b[13] != b':'
+        || b[16] != b':'
+        || b[19] != b'Z'
+    {
+        return false;
+    }
+    let fields = (
+        digits(0..4),
+        digits(5..7),
+        digits(8..10),
+        digits(11..13),
+        digits(14..16),
+        digits(17..19),
+    );
+    let (Some(_), Some(month), Some(day), Some(hour), Some(minute), Some(second)) = fields else {
+        return false;
+    };
+    (1..=12).contains(&month) && (1..=31).contains(&day) && hour < 24 && minute < 60 && second < 60
 }
 
 /// The children of `<fmiModelDescription>` by name: in the FMI 2.0 XSD's order (a sequence),

@@ -430,13 +430,14 @@ fn fmi3_header(md: &ModelDescription, w: &mut Fmi3Writer) {
         &mut body,
         "ModelStructure by value reference: Output and InitialUnknown with the dependencies of \
          the FMI 2.0 Outputs and InitialUnknowns, each line followed by the names. The Output \
-         dependencies are inputs only, as in FMI 2.0, although FMI 3.0 would also admit \
-         parameters there (docs/fmi3.md).",
+         dependencies are the FMI 2.0 ones (inputs) followed by the parameters the output is \
+         computed from, which FMI 3.0 counts among the knowns and FMI 2.0 cannot list (there \
+         they are in VendorAnnotations; docs/fmi3.md).",
     );
     bullet(
         &mut body,
         "Comments are those of the FMI 2.0 file but for its index comments; descriptions and \
-         comments in FMI 3.0 wording (FMI3_WORDING in build.rs).",
+         comments in FMI 3.0 wording (FMI3_WORDING in modeldesc/src/fmi3.rs).",
     );
     body.push('\n');
     paragraph(&mut body, "Left out, with no FMI 3.0 counterpart:");
@@ -472,6 +473,9 @@ fn fmi3_root(md: &ModelDescription, w: &mut Fmi3Writer) {
     }
     if let Some(v) = &md.version {
         attributes.push(("version", v));
+    }
+    if let Some(d) = &md.generation_date_and_time {
+        attributes.push(("generationDateAndTime", d));
     }
     let generation_tool = format!("mrdamper build.rs, from {MODEL_DESCRIPTION} (Rust cdylib)");
     attributes.push(("generationTool", &generation_tool));

@@ -1,8 +1,8 @@
 //! The variables, log categories and capabilities the FMI layer implements: the code's side of
 //! the contract with `modelDescription/modelDescription.xml`.
 //!
-//! This file is shared: `build.rs` includes it (`#[path]`) to check the model description
-//! against it, and the crate uses it to bind each variable to the model. It must therefore stay
+//! This file is shared: the `modeldesc` crate (which `build.rs` calls) includes it (`#[path]`)
+//! to check the model description against it, and the crate uses it to bind each variable to the model. It must therefore stay
 //! self-contained (no `crate::` paths, no dependencies).
 
 /// FMI 2.0 base type of a variable.

@@ -257,6 +257,37 @@ fn the_generation_tool_is_given() {
 }
 
 #[test]
+fn the_generation_date_is_a_utc_date_time() {
+    let with_date = |date: &str| {
+        valid_with(
+            r#"generationTool="hand""#,
+            &format!(r#"generationTool="hand" generationDateAndTime="{date}""#),
+        )
+    };
+    let accepted = check(&with_date("2026-12-23T00:00:00Z"), fixture::code())
+        .expect("a valid date is accepted");
+    assert_eq!(
+        accepted.generation_date_and_time.as_deref(),
+        Some("2026-12-23T00:00:00Z")
+    );
+    for bad in [
+        "2026-12-23",
+        "2026-12-23 00:00:00Z",
+        "2026-13-01T00:00:00Z",
+        "2026-12-23T24:00:00Z",
+        "2026-12-23T00:00:00+01:00",
+        "yesterday",
+    ] {
+        assert_problems(
+            &with_date(bad),
+            &[&format!(
+                "generationDateAndTime {bad:?} must be an xs:dateTime in UTC, YYYY-MM-DDThh:mm:ssZ"
+            )],
+        );
+    }
+}
+
+#[test]
 fn the_variable_names_are_flat() {
     assert_problems(
         &valid_with(
