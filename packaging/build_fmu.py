@@ -4,6 +4,7 @@ one command, from one binary.
 
     python3 packaging/build_fmu.py [--target TRIPLE] [--add-binary PLATFORM=PATH ...]
                                    [--output PATH] [--output-fmi3 PATH] [--no-build]
+    python3 packaging/build_fmu.py --platforms linux,windows,macos [--cross-target-dir DIR]
 
 Builds the cdylib of ``packaging/cdylib`` (the main package's FMI exports, linked with fat LTO;
 ``cargo build --release --manifest-path packaging/cdylib/Cargo.toml``, for ``--target TRIPLE`` if
@@ -34,6 +35,17 @@ operating system from its FMI 2.0 platform.
 both FMUs, under its FMI 2.0 platform folder in one and its FMI 3.0 platform tuple in the other, so
 that one FMU carries several platforms. Prints the paths of the two FMUs, FMI 2.0 first. Python
 standard library only.
+
+``--platforms linux,windows,macos`` (what scripts/release runs, which first installs the tools)
+builds every binary on this Linux machine into ``<cargo target dir>/cross``: Linux with the
+toolchain on PATH, Windows (x86_64-pc-windows-gnu, MinGW-w64) and macOS (x86_64 and aarch64, linked
+by zig through cargo-zigbuild, joined by llvm-lipo into one universal binary for darwin64; the
+FMI 3.0 FMU gets each architecture's own) with Debian's Rust and -Zbuild-std. Those builds keep no
+path of this machine (--remap-path-prefix, no debug info), and each binary is checked before it is
+packaged: exactly the FMI functions of src/fmi/names.rs exported, only system libraries loaded,
+the expected machine, no build path in it, on macOS the install name; a failed check fails the
+build. The documentation's platform list then says for each binary what it needs and how far it
+is tested. Without --platforms nothing of this runs: the default build is the host's, as above.
 
 The documentation template holds both versions' text: ``<!--fmi2-->...<!--/fmi2-->`` and
 ``<!--fmi3-->...<!--/fmi3-->`` are kept for their version only (the markers removed), and
@@ -203,6 +215,512 @@ def cargo_build(target: str | None, target_dir: Path) -> None:
     result = subprocess.run(cmd, cwd=ROOT)
     if result.returncode != 0:
         fail(f"cargo build failed (exit {result.returncode})")
+
+
+# ---- several platforms from this machine (--platforms) -------------------------------------
+#
+# The release FMUs carry Linux, Windows and macOS binaries, all cross-built here: Windows with
+# MinGW-w64, macOS with zig as the linker (cargo-zigbuild), both with Debian's Rust (rustc-web),
+# whose standard library sources let cargo build std for a target rustup has no std for here
+# (-Zbuild-std; RUSTC_BOOTSTRAP=1 unlocks it on a stable compiler). scripts/release installs all
+# of it. Every binary is checked before it is packaged (check_binary); the default, Linux-only
+# build above is not touched by any of this.
+
+RELEASE_PLATFORMS = ("linux", "windows", "macos")
+WINDOWS_TRIPLE = "x86_64-pc-windows-gnu"
+MACOS_TRIPLES = ("x86_64-apple-darwin", "aarch64-apple-darwin")
+# The macOS binary's install name (LC_ID_DYLIB): without one, the linker writes the build's
+# output path into the binary. Importers load it by path; @rpath/ is the usual neutral prefix.
+MACOS_INSTALL_NAME = "@rpath/{model_identifier}.dylib"
+# The oldest macOS each architecture's binary loads on: Rust's minimum for the target, which its
+# objects are compiled for (the linker is told so by packaging/cdylib/macho-link).
+MACOS_MINIMUM = {"x86_64": "10.12", "aarch64": "11.0"}
+# Defined by the linker, not the code: zig's linker exports them from every dylib (Apple's does
+# not); nothing looks them up by name.
+MACOS_LINKER_EXPORTS = {"_mh_dylib_header", "__dso_handle"}
+
+# What the binaries may load, by platform (names compared case-insensitively on Windows).
+# Windows: the system DLLs Rust's std and MinGW's runtime use (api-ms-win-* are the API sets of
+# Windows 7 and later; bcryptprimitives' ProcessPrng needs Windows 10); never MinGW's own DLLs
+# (libgcc_s_seh-1.dll, libwinpthread-1.dll), which a Windows machine does not have.
+ALLOWED_DLLS = {
+    "kernel32.dll", "ntdll.dll", "msvcrt.dll", "advapi32.dll", "bcryptprimitives.dll",
+    "ws2_32.dll", "userenv.dll",
+}
+ALLOWED_DLL_PREFIXES = ("api-ms-win-core-",)
+# Linux: glibc and the unwinder every distribution has.
+ALLOWED_SONAMES = {
+    "libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-x86-64.so.2", "libdl.so.2",
+    "libpthread.so.0", "librt.so.1",
+}
+ALLOWED_DYLIBS = {"/usr/lib/libSystem.B.dylib"}
+
+NAMES_RS = ROOT / "src" / "fmi" / "names.rs"
+
+
+def fmi_exports() -> list[str]:
+    """The functions the binary must export, exactly: FMI2_FUNCTIONS and FMI3_FUNCTIONS of
+    src/fmi/names.rs (the list build.rs turns into the linkers' export lists)."""
+    text = NAMES_RS.read_text(encoding="utf-8")
+    names: list[str] = []
+    for const in ("FMI2_FUNCTIONS", "FMI3_FUNCTIONS"):
+        m = re.search(rf"pub const {const}: \[&str; (\d+)\] = \[(.*?)\];", text, re.DOTALL)
+        if not m:
+            fail(f"{NAMES_RS}: no {const}")
+        found = re.findall(r'"([A-Za-z0-9_]+)"', m.group(2))
+        if len(found) != int(m.group(1)):
+            fail(f"{NAMES_RS}: {const} declares {m.group(1)} names and lists {len(found)}")
+        names += found
+    return names
+
+
+def tool(*names: str, hint: str) -> str:
+    for name in names:
+        path = shutil.which(name)
+        if path:
+            return path
+    fail(f"{names[0]} not found ({hint}; scripts/release installs it)")
+    raise AssertionError
+
+
+def run_tool(cmd: list[str]) -> str:
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        fail(f"{' '.join(cmd)} failed: {result.stderr.strip()[:2000]}")
+    return result.stdout
+
+
+def exported_names(platform: str, path: Path) -> list[str]:
+    """The exported function names, from the binary's own tables (Mach-O: without the leading
+    underscore of C symbols)."""
+    if platform.startswith("win"):
+        out = run_tool([tool("llvm-readobj-14", "llvm-readobj", hint="apt llvm-14"), "--coff-exports", str(path)])
+        return re.findall(r"^\s*Name: (\S+)$", out, re.M)
+    if platform.startswith("darwin"):
+        out = run_tool([tool("llvm-objdump-14", "llvm-objdump", hint="apt llvm-14"), "--macho", "--arch=all", "--exports-trie", str(path)])
+        return [m[1:] if m.startswith("_") else m for m in re.findall(r"^0x[0-9A-Fa-f]+\s+(\S+)", out, re.M)]
+    out = run_tool([tool("llvm-nm-14", "llvm-nm", "nm", hint="apt llvm-14"), "-D", "--defined-only", str(path)])
+    return [line.split()[-1] for line in out.splitlines() if line.strip()]
+
+
+def dependencies(platform: str, path: Path) -> list[str]:
+    """The libraries the binary loads: imported DLLs, DT_NEEDED entries, LC_LOAD_DYLIB paths."""
+    if platform.startswith("win"):
+        out = run_tool([tool("llvm-readobj-14", "llvm-readobj", hint="apt llvm-14"), "--coff-imports", str(path)])
+        return sorted(set(re.findall(r"^\s*Name: (\S+\.dll)$", out, re.M | re.I)), key=str.lower)
+    if platform.startswith("darwin"):
+        out = run_tool([tool("llvm-objdump-14", "llvm-objdump", hint="apt llvm-14"), "--macho", "--arch=all", "--dylibs-used", str(path)])
+        # a "<file> (architecture ...):" line per slice, then "\t<path> (compatibility version ...)"
+        # a library; the binary's own install name (LC_ID_DYLIB) among them
+        own = macho_install_name(path)
+        libs = [line.strip().split(" (compatibility")[0] for line in out.splitlines() if line.startswith("\t")]
+        return sorted(set(lib for lib in libs if lib != own))
+    out = run_tool([tool("llvm-readobj-14", "llvm-readobj", hint="apt llvm-14"), "--needed-libs", str(path)])
+    m = re.search(r"NeededLibraries \[(.*?)\]", out, re.DOTALL)
+    return [line.strip() for line in (m.group(1) if m else "").splitlines() if line.strip()]
+
+
+def disallowed(platform: str, libs: list[str]) -> list[str]:
+    if platform.startswith("win"):
+        return [d for d in libs if d.lower() not in ALLOWED_DLLS and not d.lower().startswith(ALLOWED_DLL_PREFIXES)]
+    if platform.startswith("darwin"):
+        return [d for d in libs if d not in ALLOWED_DYLIBS]
+    return [d for d in libs if d not in ALLOWED_SONAMES]
+
+
+def build_paths() -> list[str]:
+    """Paths of this machine that must not be left in a released binary (panic locations,
+    debug info, install names all carry them unless remapped): this checkout (and the one the
+    snapshot was taken from), the home and cargo directories, and the usual roots of build
+    machines."""
+    paths = {str(ROOT) + "/", "/work/", "/root/", "/home/"}
+    if os.environ.get(SNAPSHOT_OF):
+        paths.add(os.environ[SNAPSHOT_OF].rstrip("/") + "/")
+    for var in ("HOME", "CARGO_HOME"):
+        value = os.environ.get(var, "")
+        if len(value) > 1:
+            paths.add(value.rstrip("/") + "/")
+    return sorted(paths)
+
+
+def leaked_paths(data: bytes, paths: list[str]) -> list[str]:
+    """The strings of `data` (runs of printable bytes, as strings(1) reads them) holding one of
+    `paths`, at most five."""
+    hits = []
+    for m in re.finditer(rb"[\x20-\x7e]{4,}", data):
+        s = m.group().decode("ascii")
+        if any(p in s for p in paths):
+            hits.append(s[:160])
+            if len(hits) == 5:
+                break
+    return hits
+
+
+def macho_install_name(path: Path) -> str:
+    out = run_tool([tool("llvm-objdump-14", "llvm-objdump", hint="apt llvm-14"), "--macho", "--arch=all", "--dylib-id", str(path)])
+    names = {line.strip() for line in out.splitlines() if line.strip() and not line.rstrip().endswith(":")}
+    return names.pop() if len(names) == 1 else " | ".join(sorted(names))
+
+
+def macho_minimum_os(path: Path) -> str:
+    """The minimum macOS version of a Mach-O binary (LC_BUILD_VERSION minos; of each slice of a
+    universal one, joined by /)."""
+    out = run_tool([tool("llvm-objdump-14", "llvm-objdump", hint="apt llvm-14"), "--macho", "--arch=all", "--private-headers", str(path)])
+    # LC_BUILD_VERSION's minos, or LC_VERSION_MIN_MACOSX's version (written for versions before
+    # 10.14), slice by slice
+    found = [a or b for a, b in re.findall(
+        r"cmd LC_BUILD_VERSION\n(?:[^\n]*\n){0,4}?\s*minos (\S+)|cmd LC_VERSION_MIN_MACOSX\n(?:[^\n]*\n){0,2}?\s*version (\S+)", out)]
+    return "/".join(dict.fromkeys(found)) or "?"
+
+
+def glibc_needed(data: bytes) -> str:
+    """The newest GLIBC_x.y symbol version the binary asks for (its minimum glibc)."""
+    versions = {tuple(int(p) for p in v.split(b".")) for v in re.findall(rb"GLIBC_(\d+\.\d+(?:\.\d+)?)\x00", data)}
+    return "GLIBC_" + ".".join(map(str, max(versions))) if versions else "?"
+
+
+def check_binary(
+    platform: str, data: bytes, expected_archs: list[str], model_identifier: str
+) -> tuple[list[str], str, str]:
+    """Checks one binary as it is packaged (FMI 2.0 platform `platform`): (problems, summary,
+    the minimum system version it needs, for the documentation).
+    It must export exactly the FMI functions of src/fmi/names.rs, load only the platform's system
+    libraries, be built for `expected_archs` and hold no path of this machine; a macOS binary
+    also has the install name MACOS_INSTALL_NAME."""
+    problems: list[str] = []
+    archs = architectures(data)
+    if archs != sorted(expected_archs):
+        problems.append(f"built for {archs or 'an unknown machine'}, expected {sorted(expected_archs)}")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{model_identifier}{PLATFORMS[platform]}"
+        path.write_bytes(data)
+        expected = fmi_exports()
+        exports = exported_names(platform, path)
+        if platform.startswith("darwin"):
+            if len(archs) > 1:
+                exports = sorted(set(exports))  # llvm-objdump lists a universal binary's slices in turn
+            exports = [e for e in exports if e not in MACOS_LINKER_EXPORTS]
+        extra = sorted(set(exports) - set(expected))
+        missing = sorted(set(expected) - set(exports))
+        if extra or missing or len(exports) != len(expected):
+            problems.append(
+                f"exports {len(exports)} names, expected the {len(expected)} FMI functions"
+                + (f"; not FMI: {', '.join(extra[:10])}" if extra else "")
+                + (f"; missing: {', '.join(missing[:10])}" if missing else "")
+            )
+        libs = dependencies(platform, path)
+        bad = disallowed(platform, libs)
+        if bad:
+            problems.append(f"loads {', '.join(bad)}, not a system library of {platform}")
+        leaks = leaked_paths(data, build_paths())
+        if leaks:
+            problems.append("holds build paths: " + " | ".join(leaks))
+        detail = ""
+        if platform.startswith("darwin"):
+            want = MACOS_INSTALL_NAME.format(model_identifier=model_identifier)
+            name = macho_install_name(path)
+            if name != want:
+                problems.append(f"install name {name!r}, expected {want!r}")
+            found_os = macho_minimum_os(path)
+            want_os = "/".join(dict.fromkeys(MACOS_MINIMUM.get(a, "?") for a in sorted(expected_archs, key=["x86_64", "aarch64"].index)))
+            if found_os != want_os:
+                problems.append(f"built for macOS {found_os} or later, expected {want_os}")
+            detail = f"macOS {found_os} or later"
+        elif platform.startswith("linux"):
+            detail = f"glibc {glibc_needed(data).removeprefix('GLIBC_')} or later"
+    fmi2 = sum(1 for e in exports if e.startswith("fmi2"))
+    fmi3 = sum(1 for e in exports if e.startswith("fmi3"))
+    summary = (
+        f"{'/'.join(archs)}: {len(exports)} exports ({fmi2} fmi2, {fmi3} fmi3, {len(exports) - fmi2 - fmi3} other), "
+        f"loads {', '.join(libs) or 'nothing'}" + (f", needs {detail}" if detail else "")
+    )
+    return problems, summary, detail
+
+
+def remap_flags(target_dir: Path, rustc: str) -> list[str]:
+    """rustc flags that replace this machine's paths in what the binary keeps of its sources
+    (panic locations): the checkout, cargo's registry, the target directory, the standard
+    library's sources (for -Zbuild-std; as the official builds have them, /rustc/<commit>).
+    rustc applies the last prefix that matches, so the longer ones come last."""
+    commit = "unknown"
+    out = subprocess.run([rustc, "-vV"], capture_output=True, text=True).stdout
+    m = re.search(r"^commit-hash: (\S+)", out, re.M)
+    if m:
+        commit = m.group(1)
+    sysroot = subprocess.run([rustc, "--print", "sysroot"], capture_output=True, text=True).stdout.strip()
+    pairs: list[tuple[str, str]] = []
+    home = os.environ.get("HOME", "")
+    if len(home) > 1:
+        pairs.append((home, "/home"))
+    cargo_home = os.environ.get("CARGO_HOME") or (home and os.path.join(home, ".cargo"))
+    if cargo_home:
+        pairs.append((cargo_home, "/cargo"))
+    if sysroot:
+        src = Path(sysroot) / "lib" / "rustlib" / "src" / "rust"
+        for p in sorted({str(src), os.path.realpath(src)}):
+            pairs.append((p, f"/rustc/{commit}"))
+    pairs.append((str(ROOT), "/mrdamper"))
+    pairs.append((str(target_dir), "/target"))
+    # a prefix inside another (the snapshot inside the target directory) after it
+    pairs.sort(key=lambda pair: len(pair[0]))
+    return [f"--remap-path-prefix={a}={b}" for a, b in pairs]
+
+
+def clang_include() -> str:
+    """clang's own headers (stddef.h, mm_malloc.h, ...) for bindgen: the libclang that clang-sys
+    loads here does not find them by itself for a cross target."""
+    given = os.environ.get("MRDAMPER_CLANG_INCLUDE")
+    if given:
+        return given
+    found = sorted(Path("/usr/lib").glob("llvm-*/lib/clang/*/include/stddef.h"))
+    if not found:
+        fail("clang's include directory not found (apt libclang-dev; or set MRDAMPER_CLANG_INCLUDE)")
+    return str(found[-1].parent)
+
+
+def release_env(target_dir: Path, rustc: str, extra: list[str] = ()) -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop("RUSTFLAGS", None)  # CARGO_ENCODED_RUSTFLAGS below is the one set of flags
+    # with --target given, these reach the target's crates (std too) and not the build scripts
+    env["CARGO_ENCODED_RUSTFLAGS"] = "\x1f".join(remap_flags(target_dir, rustc) + list(extra))
+    # no debug info: no source paths in it, no DWARF in a DLL that nothing would strip, no
+    # object-file paths in a Mach-O debug map (the Linux default build strips its line tables
+    # when packaging anyway)
+    env["CARGO_PROFILE_RELEASE_DEBUG"] = "false"
+    return env
+
+
+def cross_toolchain() -> tuple[str, str]:
+    """Debian's cargo and rustc (rustc-web; the rustup toolchain first on PATH cannot build std for
+    another target here)."""
+    cargo = os.environ.get("MRDAMPER_CROSS_CARGO", "/usr/bin/cargo")
+    rustc = os.environ.get("MRDAMPER_CROSS_RUSTC", "/usr/bin/rustc")
+    for p in (cargo, rustc):
+        if not os.access(p, os.X_OK):
+            fail(f"{p} not found: the cross builds need Debian's Rust with its std sources "
+                 "(apt-get install rustc-web cargo-web rust-web-src; scripts/release does it)")
+    return cargo, rustc
+
+
+def run_build(cmd: list[str], env: dict[str, str], what: str) -> None:
+    print("+ " + " ".join(cmd), file=sys.stderr)
+    result = subprocess.run(cmd, cwd=ROOT, env=env)
+    if result.returncode != 0:
+        fail(f"the {what} build failed (exit {result.returncode})")
+
+
+def build_linux(target_dir: Path) -> Path:
+    """The Linux binary as the default build makes it (the rustup toolchain on PATH), but with the
+    paths remapped and no debug info, in the cross target directory (other flags than the
+    default build's: building it in the main target directory would rebuild both in turn)."""
+    triple = host_triple()
+    if "linux" not in triple:
+        fail(f"--platforms linux: this machine is {triple}, not Linux")
+    rustc = shutil.which("rustc") or "rustc"
+    cmd = ["cargo", "build", "--release", "--manifest-path", str(CDYLIB_MANIFEST), "--target-dir", str(target_dir), "--target", triple]
+    run_build(cmd, release_env(target_dir, rustc), "Linux")
+    return target_dir / triple / "release" / "libmrdamper_fmu.so"
+
+
+def build_windows(target_dir: Path) -> Path:
+    cargo, rustc = cross_toolchain()
+    tool("x86_64-w64-mingw32-gcc", hint="apt gcc-mingw-w64-x86-64")
+    env = release_env(target_dir, rustc)
+    key = WINDOWS_TRIPLE.upper().replace("-", "_")
+    env.update(
+        {
+            "RUSTC": rustc,
+            "RUSTC_BOOTSTRAP": "1",
+            # MinGW's gcc without rustc's export list (see the script)
+            f"CARGO_TARGET_{key}_LINKER": str(ROOT / "packaging" / "cdylib" / "mingw-link"),
+            f"BINDGEN_EXTRA_CLANG_ARGS_{WINDOWS_TRIPLE.replace('-', '_')}": f"-I{clang_include()}",
+        }
+    )
+    cmd = [cargo, "build", "--release", "-Zbuild-std=std,panic_unwind", "--target", WINDOWS_TRIPLE,
+           "--manifest-path", str(CDYLIB_MANIFEST), "--target-dir", str(target_dir)]
+    run_build(cmd, env, "Windows")
+    return target_dir / WINDOWS_TRIPLE / "release" / "mrdamper_fmu.dll"
+
+
+def zigbuild() -> Path:
+    given = os.environ.get("MRDAMPER_CARGO_ZIGBUILD")
+    if given:
+        return Path(given)
+    found = shutil.which("cargo-zigbuild")
+    if found:
+        return Path(found)
+    venv = target_directory() / "release-venv" / "bin" / "cargo-zigbuild"
+    if venv.exists():
+        return venv
+    fail("cargo-zigbuild not found (pip install ziglang cargo-zigbuild; scripts/release does it in target/release-venv)")
+    raise AssertionError
+
+
+def bindgen_stub_include(target_dir: Path) -> Path:
+    """A directory with an empty <stdlib.h> for bindgen's view of the FMI headers on macOS.
+    fmi2Functions.h and fmi3Functions.h include <stdlib.h>, of which bindgen keeps nothing (its
+    allow-list is fmi2*/fmi3*), and there are no Linux C-library headers for the macOS build's
+    architecture here; cargo-zigbuild appends zig's macOS headers to bindgen's arguments, whose
+    stdlib.h would mix macOS types into the Linux target's. Found first (-I), this one keeps them
+    out; stddef.h, stdint.h and stdbool.h, the ones that define the FMI types, are clang's own."""
+    stub = target_dir / "bindgen-include"
+    stub.mkdir(parents=True, exist_ok=True)
+    header = stub / "stdlib.h"
+    text = "/* empty: see packaging/build_fmu.py, bindgen_stub_include */\n"
+    if not header.is_file() or header.read_text() != text:
+        header.write_text(text)
+    return stub
+
+
+def fmi_sys_bindings(target_dir: Path, triple: str) -> dict[str, bytes]:
+    """The FMI bindings fmi-sys generated in the last build for `triple` (the newest of its
+    build directories)."""
+    found: dict[str, bytes] = {}
+    for name in ("fmi2_bindings.rs", "fmi3_bindings.rs"):
+        files = sorted(
+            (target_dir / triple / "release" / "build").glob(f"fmi-sys-*/out/{name}"), key=lambda p: p.stat().st_mtime
+        )
+        if files:
+            found[name] = files[-1].read_bytes()
+    return found
+
+
+def build_macos(target_dir: Path, model_identifier: str) -> tuple[Path, dict[str, Path]]:
+    """The universal binary (FMI 2.0 darwin64) and the thin one of each architecture (FMI 3.0
+    x86_64-darwin, aarch64-darwin)."""
+    cargo, rustc = cross_toolchain()
+    zb = zigbuild()
+    thin: dict[str, Path] = {}
+    install_name = MACOS_INSTALL_NAME.format(model_identifier=model_identifier)
+    for triple in MACOS_TRIPLES:
+        arch = triple.split("-")[0]
+        env = release_env(target_dir, rustc, [f"-Clink-arg=-Wl,-install_name,{install_name}"])
+        env.update(
+            {
+                # cargo-zigbuild runs `cargo` and finds zig through `python3 -m ziglang`: its venv
+                # and Debian's cargo first
+                "PATH": os.pathsep.join([str(zb.parent), str(Path(cargo).parent), env.get("PATH", "")]),
+                "CARGO": cargo,
+                "RUSTC": rustc,
+                "RUSTC_BOOTSTRAP": "1",
+                # zig cc behind a wrapper that keeps the export list and the minimum macOS version
+                f"CARGO_TARGET_{triple.upper().replace('-', '_')}_LINKER": str(ROOT / "packaging" / "cdylib" / "macho-link"),
+                "MRDAMPER_LINK_TRIPLE": triple,
+                "MRDAMPER_MACOS_MINIMUM": MACOS_MINIMUM[arch],
+                # without debug info cargo strips it (strip = "debuginfo"), which rustc does for
+                # Apple targets with rust-objcopy, a tool Debian's Rust does not ship; there is
+                # nothing to strip
+                "CARGO_PROFILE_RELEASE_STRIP": "false",
+                # bindgen cannot read zig's macOS headers: the bindings are those of the Linux
+                # target of the same architecture, whose FMI types are the same
+                # (tests/platforms/fmi_layouts.py checks that, release_binaries compares the
+                # bindings with the Linux build's); freestanding, so that clang's own stdint.h
+                # needs no C library, and an empty stdlib.h (bindgen_stub_include)
+                f"BINDGEN_EXTRA_CLANG_ARGS_{triple}":
+                    f"--target={arch}-unknown-linux-gnu -ffreestanding -I{bindgen_stub_include(target_dir)} -I{clang_include()}",
+            }
+        )
+        cmd = [str(zb), "zigbuild", "--release", "-Zbuild-std=std,panic_unwind", "--target", triple,
+               "--manifest-path", str(CDYLIB_MANIFEST), "--target-dir", str(target_dir)]
+        run_build(cmd, env, f"macOS {arch}")
+        thin[f"{arch}-darwin"] = target_dir / triple / "release" / "libmrdamper_fmu.dylib"
+    universal = target_dir / "universal-apple-darwin" / "release" / "libmrdamper_fmu.dylib"
+    universal.parent.mkdir(parents=True, exist_ok=True)
+    lipo = tool("llvm-lipo-14", "llvm-lipo", "lipo", hint="apt llvm-14")
+    run_tool([lipo, "-create", "-output", str(universal), *[str(p) for p in thin.values()]])
+    # the universal binary holds the thin ones unchanged: FMI 2.0 and FMI 3.0 ship the same code
+    for tuple_, path in thin.items():
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "slice"
+            run_tool([lipo, str(universal), "-thin", {"aarch64-darwin": "arm64", "x86_64-darwin": "x86_64"}[tuple_], "-output", str(out)])
+            if out.read_bytes() != path.read_bytes():
+                fail(f"the {tuple_} slice of {universal} is not {path}")
+    return universal, thin
+
+
+# Per platform, in the documentation's platform list of a --platforms build: what the binary is
+# and how far it is tested.
+PLATFORM_NOTES = {
+    "linux64": "x86-64, {detail}; runs every test",
+    "win64": "x86-64 Windows 10 or later, MinGW-w64 build; run under wine by tests/platforms/run",
+    "darwin64": "universal x86-64 + arm64, {detail}; built and inspected, not run",
+    "x86_64-linux": "{detail}; runs every test",
+    "x86_64-windows": "Windows 10 or later, MinGW-w64 build; run under wine by tests/platforms/run",
+    "x86_64-darwin": "{detail}; built and inspected, not run",
+    "aarch64-darwin": "{detail}; built and inspected, not run",
+}
+# The machines the binaries of a --platforms build are for.
+RELEASE_ARCHITECTURES = {"linux64": ["x86_64"], "win64": ["x86_64"], "darwin64": ["aarch64", "x86_64"]}
+
+
+def platform_label(name: str, detail: str) -> str:
+    note = PLATFORM_NOTES.get(name)
+    return f"{name} ({note.format(detail=detail)})" if note else name
+
+
+# Set in the build_fmu.py run from the snapshot: the checkout it was taken from.
+SNAPSHOT_OF = "MRDAMPER_SNAPSHOT_OF"
+
+
+def snapshot_sources(dest: Path) -> tuple[int, int]:
+    """Copies the checkout's files (git's tracked and untracked-but-not-ignored ones, as they are
+    in the working tree) to `dest`, so that every platform of one --platforms build is built from
+    the same sources: the builds take many minutes, and an edit in between would otherwise give
+    binaries of different code in one FMU. Only changed files are rewritten (with their times), so
+    that cargo's fingerprints of an earlier snapshot stay valid. (files, files rewritten)"""
+    listed = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT, capture_output=True, check=False,
+    )
+    if listed.returncode != 0:
+        fail(f"--platforms builds from a snapshot of the git checkout: git ls-files failed: {listed.stderr.decode().strip()}")
+    files = sorted({f for f in listed.stdout.decode().split("\0") if f and (ROOT / f).is_file()})
+    rewritten = 0
+    for name in files:
+        src, dst = ROOT / name, dest / name
+        if dst.is_file() and not dst.is_symlink() and not src.is_symlink() and dst.read_bytes() == src.read_bytes():
+            continue
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if dst.is_symlink() or dst.exists():
+            dst.unlink()
+        if src.is_symlink():
+            dst.symlink_to(os.readlink(src))
+        else:
+            shutil.copy2(src, dst)
+        rewritten += 1
+    keep = set(files)
+    for path in sorted(dest.rglob("*"), reverse=True):  # files gone from the checkout, then empty folders
+        rel = path.relative_to(dest).as_posix()
+        if (path.is_file() or path.is_symlink()) and rel not in keep:
+            path.unlink()
+        elif path.is_dir() and not path.is_symlink() and not any(path.iterdir()):
+            path.rmdir()
+    return len(files), rewritten
+
+
+def release_binaries(platforms: list[str], target_dir: Path, model_identifier: str) -> tuple[dict[str, Path], dict[str, Path]]:
+    """Builds the binaries of `platforms`: (FMI 2.0 platform -> path, FMI 3.0 tuple -> path of a
+    binary that replaces the FMI 2.0 one in that folder)."""
+    fmi2: dict[str, Path] = {}
+    fmi3: dict[str, Path] = {}
+    for p in platforms:
+        if p == "linux":
+            fmi2["linux64"] = build_linux(target_dir)
+        elif p == "windows":
+            fmi2["win64"] = build_windows(target_dir)
+        elif p == "macos":
+            fmi2["darwin64"], thin = build_macos(target_dir, model_identifier)
+            fmi3.update(thin)
+    # the macOS builds' FMI bindings, made for a Linux target, are the Linux build's
+    if "macos" in platforms and "linux" in platforms:
+        linux = fmi_sys_bindings(target_dir, host_triple())
+        for triple in MACOS_TRIPLES:
+            mac = fmi_sys_bindings(target_dir, triple)
+            if not linux or mac != linux:
+                fail(f"the FMI bindings of the {triple} build differ from the Linux build's "
+                     f"({sorted(mac)} against {sorted(linux)})")
+        print("build_fmu.py: check: the macOS builds' FMI bindings are the Linux build's, byte for byte", file=sys.stderr)
+    return fmi2, fmi3
 
 
 # ---- documentation ------------------------------------------------------------------------
@@ -413,6 +931,16 @@ def main() -> None:
         action="store_true",
         help="package the binary as built, with its line tables (default: debug sections stripped)",
     )
+    parser.add_argument(
+        "--platforms",
+        help="build, check and package the binaries of these platforms (comma-separated: linux, windows, "
+        "macos; cross-built here, scripts/release installs the tools) instead of the host's",
+    )
+    parser.add_argument(
+        "--cross-target-dir",
+        type=Path,
+        help="cargo target directory of the --platforms builds (default: <target dir>/cross)",
+    )
     args = parser.parse_args()
 
     root = ET.parse(MODEL_DESCRIPTION).getroot()
@@ -427,13 +955,45 @@ def main() -> None:
     ):
         fail(f"{MODEL_DESCRIPTION_FMI3} does not match {MODEL_DESCRIPTION} (run cargo build, which checks it)")
 
-    triple = args.target or host_triple()
-    platform, artifact, ext = platform_of(triple)
-    target_dir = target_directory()
-    if not args.no_build:
-        cargo_build(args.target, target_dir)
-    build_dir = target_dir / args.target / "release" if args.target else target_dir / "release"
-    binaries: dict[str, Path] = {platform: build_dir / artifact}
+    fmi3_thin: dict[str, Path] = {}  # FMI 3.0 tuple -> its own binary instead of the FMI 2.0 one
+    release = args.platforms is not None
+    if release:
+        platforms = [p.strip() for p in args.platforms.split(",") if p.strip()]
+        unknown = [p for p in platforms if p not in RELEASE_PLATFORMS]
+        if unknown or not platforms or len(set(platforms)) != len(platforms):
+            fail(f"--platforms {args.platforms!r}: a list of distinct names from {', '.join(RELEASE_PLATFORMS)}")
+        if args.target or args.no_build or args.keep_debug:
+            fail("--platforms builds every binary itself: no --target, --no-build or --keep-debug with it")
+        if not os.environ.get(SNAPSHOT_OF):
+            # this run only takes the snapshot; the build_fmu.py in it builds and packages
+            target_dir = target_directory()
+            cross = (args.cross_target_dir or target_dir / "cross").resolve()
+            source = cross / "source"
+            count, rewritten = snapshot_sources(source)
+            print(f"build_fmu.py: building from a snapshot of the checkout in {source} ({count} files, {rewritten} rewritten)", file=sys.stderr)
+            output = (args.output or target_dir / "fmu" / f"{model_identifier}.fmu").resolve()
+            output3 = (args.output_fmi3 or output.with_name(f"{output.stem}-fmi3{output.suffix or '.fmu'}")).resolve()
+            cmd = [sys.executable, str(source / "packaging" / "build_fmu.py"), "--platforms", args.platforms,
+                   "--cross-target-dir", str(cross), "--output", str(output), "--output-fmi3", str(output3)]
+            for spec in args.add_binary:
+                name, _, path = spec.partition("=")
+                cmd += ["--add-binary", f"{name}={Path(path).resolve()}"]
+            env = dict(os.environ, **{SNAPSHOT_OF: str(ROOT)})
+            if "macos" in platforms:
+                env["MRDAMPER_CARGO_ZIGBUILD"] = str(zigbuild())
+            sys.exit(subprocess.run(cmd, env=env).returncode)
+        if not (args.cross_target_dir and args.output and args.output_fmi3):
+            fail(f"{SNAPSHOT_OF} is set: --cross-target-dir, --output and --output-fmi3 are required")
+        target_dir = args.cross_target_dir
+        binaries, fmi3_thin = release_binaries(platforms, args.cross_target_dir, model_identifier)
+    else:
+        target_dir = target_directory()
+        triple = args.target or host_triple()
+        platform, artifact, ext = platform_of(triple)
+        if not args.no_build:
+            cargo_build(args.target, target_dir)
+        build_dir = target_dir / args.target / "release" if args.target else target_dir / "release"
+        binaries = {platform: build_dir / artifact}
 
     for spec in args.add_binary:
         name, sep, path = spec.partition("=")
@@ -459,22 +1019,40 @@ def main() -> None:
             if tuple_ in fmi3_folders:
                 fail(f"the binaries for {fmi3_folders[tuple_]} and {name} are both for {tuple_}")
             fmi3_folders[tuple_] = name
+    fmi3_packaged = {
+        tuple_: binary_bytes(fmi3_thin[tuple_], strip=True) if tuple_ in fmi3_thin else packaged[name]
+        for tuple_, name in fmi3_folders.items()
+    }
     fmi3_binaries = [
-        (f"binaries/{tuple_}/{model_identifier}{PLATFORMS[name]}", packaged[name])
+        (f"binaries/{tuple_}/{model_identifier}{PLATFORMS[name]}", fmi3_packaged[tuple_])
         for tuple_, name in sorted(fmi3_folders.items())
     ]
+    labels2, labels3 = sorted(binaries), sorted(fmi3_folders)
+    if release:
+        # every binary as it goes into the FMUs; any problem stops the build before they are written
+        problems = []
+        details: dict[str, str] = {}
+        checked = [(name, name, data, RELEASE_ARCHITECTURES.get(name, architectures(data))) for name, data in packaged.items()]
+        checked += [
+            (tuple_, fmi3_folders[tuple_], fmi3_packaged[tuple_], [tuple_.split("-")[0]]) for tuple_ in sorted(fmi3_thin)
+        ]
+        for label, name, data, archs in checked:
+            found, summary, details[label] = check_binary(name, data, archs, model_identifier)
+            print(f"build_fmu.py: check {label}: {summary}: {'FAILED' if found else 'ok'}", file=sys.stderr)
+            problems += [f"{label}: {p}" for p in found]
+        if problems:
+            fail("the binaries fail their checks:\n  " + "\n  ".join(problems))
+        for tuple_, name in fmi3_folders.items():
+            details.setdefault(tuple_, details[name])
+        labels2 = [platform_label(n, details[n]) for n in labels2]
+        labels3 = [platform_label(t, details[t]) for t in labels3]
 
     output = args.output or target_dir / "fmu" / f"{model_identifier}.fmu"
     output3 = args.output_fmi3 or output.with_name(f"{output.stem}-fmi3{output.suffix or '.fmu'}")
     if output3.resolve() == output.resolve():
         fail(f"--output and --output-fmi3 are the same file: {output}")
-    write_fmu(output, MODEL_DESCRIPTION.read_bytes(), fmi2_binaries, documentation(root, sorted(binaries)))
-    write_fmu(
-        output3,
-        MODEL_DESCRIPTION_FMI3.read_bytes(),
-        fmi3_binaries,
-        documentation(root3, sorted(fmi3_folders)),
-    )
+    write_fmu(output, MODEL_DESCRIPTION.read_bytes(), fmi2_binaries, documentation(root, labels2))
+    write_fmu(output3, MODEL_DESCRIPTION_FMI3.read_bytes(), fmi3_binaries, documentation(root3, labels3))
     print(output)
     print(output3)
 

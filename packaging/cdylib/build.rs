@@ -11,6 +11,10 @@ mod names;
 fn main() {
     println!("cargo:rerun-if-changed=../../src/fmi/names.rs");
     println!("cargo:rerun-if-changed=build.rs");
+    // the linkers of the Windows and macOS builds (packaging/build_fmu.py --platforms): a change
+    // to one must relink the binary
+    println!("cargo:rerun-if-changed=mingw-link");
+    println!("cargo:rerun-if-changed=macho-link");
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR is set by cargo"));
     let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
     let env = std::env::var("CARGO_CFG_TARGET_ENV").unwrap_or_default();

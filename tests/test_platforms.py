@@ -1,0 +1,141 @@
+"""The release checks of packaging/build_fmu.py --platforms and the comparison of
+tests/platforms/compare.py, on inputs made to pass and made to fail: a check that cannot fail
+proves nothing. The cross builds and the wine tests themselves run in scripts/release
+(tests/platforms/run); these tests need none of their tools (the llvm-14 ones are used when
+present).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PLATFORMS = ROOT / "tests" / "platforms"
+
+
+def _load_build_fmu():
+    spec = importlib.util.spec_from_file_location("build_fmu", ROOT / "packaging" / "build_fmu.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+build_fmu = _load_build_fmu()
+
+
+def test_export_list_is_names_rs():
+    names = build_fmu.fmi_exports()
+    assert len(names) == len(set(names))
+    assert sum(n.startswith("fmi2") for n in names) == 34
+    assert sum(n.startswith("fmi3") for n in names) == 75
+    assert "fmi2DoStep" in names and "fmi3DoStep" in names
+
+
+def test_system_libraries_only():
+    assert build_fmu.disallowed("win64", ["KERNEL32.dll", "msvcrt.dll", "api-ms-win-core-synch-l1-2-0.dll",
+                                          "bcryptprimitives.dll", "ntdll.dll"]) == []
+    # MinGW's runtime DLLs are not on a Windows machine
+    assert build_fmu.disallowed("win64", ["KERNEL32.dll", "libwinpthread-1.dll", "libgcc_s_seh-1.dll"]) == [
+        "libwinpthread-1.dll", "libgcc_s_seh-1.dll"]
+    assert build_fmu.disallowed("darwin64", ["/usr/lib/libSystem.B.dylib"]) == []
+    assert build_fmu.disallowed("darwin64", ["/usr/lib/libSystem.B.dylib", "/opt/homebrew/lib/libz.dylib",
+                                             "@rpath/libstd.dylib"]) == ["/opt/homebrew/lib/libz.dylib", "@rpath/libstd.dylib"]
+    assert build_fmu.disallowed("linux64", ["libc.so.6", "libm.so.6", "libgcc_s.so.1"]) == []
+    assert build_fmu.disallowed("linux64", ["libc.so.6", "libstdc++.so.6"]) == ["libstdc++.so.6"]
+
+
+def test_build_paths_are_found():
+    paths = build_fmu.build_paths()
+    assert str(ROOT) + "/" in paths and "/root/" in paths
+    clean = b"\0panicked at /mrdamper/src/model/plant.rs\0/rustc/abc/library/core/src/lib.rs\0"
+    assert build_fmu.leaked_paths(clean, paths) == []
+    dirty = clean + f"{ROOT}/src/fmi/fmi2.rs\0".encode() + b"/root/.cargo/registry/src/x/lib.rs\0"
+    assert build_fmu.leaked_paths(dirty, paths) == [f"{ROOT}/src/fmi/fmi2.rs", "/root/.cargo/registry/src/x/lib.rs"]
+
+
+def test_remapped_prefixes_longest_last():
+    # rustc applies the last matching --remap-path-prefix: the snapshot inside the target
+    # directory must come after the target directory
+    flags = build_fmu.remap_flags(ROOT / "target" / "cross", shutil.which("rustc") or "rustc")
+    prefixes = [f.split("=", 1)[1].rsplit("=", 1)[0] for f in flags]
+    assert [len(p) for p in prefixes] == sorted(len(p) for p in prefixes)
+    assert str(ROOT) in prefixes and str(ROOT / "target" / "cross") in prefixes
+
+
+@pytest.mark.skipif(not shutil.which("llvm-nm-14") or not shutil.which("llvm-readobj-14"), reason="llvm-14 tools")
+def test_check_binary_on_the_default_linux_build():
+    """The default (not --platforms) Linux binary: exactly the FMI exports and system libraries,
+    but its panic locations keep this checkout's paths, which the release check must report."""
+    so = ROOT / "target" / "release" / "libmrdamper_fmu.so"
+    if not so.is_file():
+        pytest.skip("no default build (python3 packaging/build_fmu.py)")
+    data = build_fmu.binary_bytes(so, strip=True)
+    problems, summary, detail = build_fmu.check_binary("linux64", data, ["x86_64"], "MRDamper")
+    assert "109 exports (34 fmi2, 75 fmi3, 0 other)" in summary
+    assert detail.startswith("glibc ")
+    assert [p for p in problems if not p.startswith("holds build paths")] == []
+    assert any(str(ROOT) in p for p in problems), "the default build's paths went unnoticed"
+    # a wrong machine is reported
+    problems, _, _ = build_fmu.check_binary("linux64", data, ["aarch64"], "MRDamper")
+    assert any("built for ['x86_64'], expected ['aarch64']" in p for p in problems)
+
+
+def _rows(path: Path, names: list[str], rows: list[list[float]]) -> Path:
+    path.write_bytes((" ".join(names) + "\n").encode() + b"".join(struct.pack(f"<{len(names)}d", *r) for r in rows))
+    return path
+
+
+def _compare(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(PLATFORMS / "compare.py"), *map(str, args)], capture_output=True, text=True)
+
+
+def test_compare_tolerance_and_exactness(tmp_path):
+    a = _rows(tmp_path / "a", ["F", "theta1"], [[1.0, 2.0], [3.0, -4.0], [0.0, 5.0]])
+    near = _rows(tmp_path / "b", ["F", "theta1"], [[1.0, 2.0], [3.0 * (1 + 1e-12), -4.0], [0.0, 5.0]])
+    far = _rows(tmp_path / "c", ["F", "theta1"], [[1.0, 2.0], [3.0, -4.0 * (1 + 1e-8)], [0.0, 5.0]])
+    assert _compare(a, a, "--exact").returncode == 0
+    ok = _compare(a, near)
+    assert ok.returncode == 0 and "F " in ok.stdout and "1.000e-12" in ok.stdout  # listed: above 1e-15
+    assert _compare(a, near, "--exact").returncode == 1
+    bad = _compare(a, far)
+    assert bad.returncode == 1 and "theta1" in bad.stdout and "FAIL" in bad.stdout
+    # rows K.. of a run against a resumed file that starts at K
+    tail = _rows(tmp_path / "d", ["F", "theta1"], [[0.0, 5.0]])
+    assert _compare(a, tail, "--skip-a", 2, "--exact").returncode == 0
+    assert _compare(a, tail, "--skip-a", 1, "--exact").returncode == 1
+    # NaN only on one side is a difference of its own
+    nan = _rows(tmp_path / "e", ["F", "theta1"], [[1.0, 2.0], [float("nan"), -4.0], [0.0, 5.0]])
+    assert _compare(a, nan).returncode == 1
+
+
+def test_compare_spread(tmp_path):
+    """With --spread, an output may differ by up to 10 times what a perturbed run of A's binary
+    moves it, and by 1e-9 where that run leaves it bit-identical (F here)."""
+    names = ["F", "theta1"]
+    a = _rows(tmp_path / "a", names, [[1.0, 2.0], [3.0, 4.0]])
+    spread = _rows(tmp_path / "p", names, [[1.0, 2.0], [3.0, 4.0 * (1 + 1e-6)]])
+    within = _rows(tmp_path / "b", names, [[1.0, 2.0 * (1 + 5e-6)], [3.0, 4.0]])
+    beyond = _rows(tmp_path / "c", names, [[1.0, 2.0 * (1 + 1e-4)], [3.0, 4.0]])
+    f_moved = _rows(tmp_path / "d", names, [[1.0 + 1e-8, 2.0], [3.0, 4.0]])
+    assert _compare(a, within).returncode == 1  # 5e-6 > 1e-9 without the spread
+    assert _compare(a, within, "--spread", spread).returncode == 0
+    assert _compare(a, beyond, "--spread", spread).returncode == 1
+    result = _compare(a, f_moved, "--spread", spread)
+    assert result.returncode == 1 and "F " in result.stdout
+    # the spread of a resumed file: its rows pair with A's rows from --skip-a on
+    tail = _rows(tmp_path / "t", names, [[3.0, 4.0 * (1 + 5e-6)]])
+    assert _compare(a, tail, "--skip-a", 1, "--spread", spread).returncode == 0
+
+
+@pytest.mark.skipif(not (ROOT / "target" / "release-venv" / "bin" / "python").exists(), reason="zig: scripts/release installs it")
+def test_fmi_layouts_agree():
+    result = subprocess.run([sys.executable, str(PLATFORMS / "fmi_layouts.py")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.count("agrees with x86_64-linux-gnu") == 6
