@@ -278,6 +278,46 @@ pub struct BwIdentifier {
     pub skipped_samples: u64,
     /// Samples that left every θ̂ and P untouched because of the dead zone.
     pub dead_zone_samples: u64,
+    /// exp(−Ts/τ) and exp(−η̂·Ts) of the latest sample (not state: see [`ExpMemo`]).
+    #[serde(skip)]
+    memo: [ExpMemo; 2],
+}
+
+/// exp(x) of the latest x. The selection's weight exp(−Ts/τ) and the voltage filter's
+/// exp(−η̂·Ts) are the same at every sample unless a tunable parameter changes, and the two
+/// `exp` calls were about 1 % of a sample. A cache of a pure function: the same bits as
+/// computing it, equal to any other, not serialized.
+#[derive(Clone, Copy, Debug)]
+struct ExpMemo {
+    argument: u64,
+    value: f64,
+}
+
+impl Default for ExpMemo {
+    /// NaN bits, which no argument here has (its factors are validated finite).
+    fn default() -> Self {
+        ExpMemo {
+            argument: u64::MAX,
+            value: f64::NAN,
+        }
+    }
+}
+
+impl PartialEq for ExpMemo {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl ExpMemo {
+    #[inline]
+    fn exp(&mut self, x: f64) -> f64 {
+        if x.to_bits() != self.argument {
+            self.argument = x.to_bits();
+            self.value = x.exp();
+        }
+        self.value
+    }
 }
 
 /// The exact step of ẇ = r·d·(1 − w²) if w·d > 0, ẇ = r·d otherwise (Bouc-Wen with n = 2,
@@ -311,9 +351,18 @@ fn observer_step(w: f64, s: f64) -> f64 {
 /// one expm1 called directly (libm's tanh around it cost as much again, 36 times a sample).
 #[inline]
 fn tanh(s: f64) -> f64 {
+    // Beyond 19.1 the formula gives ±1 exactly (expm1(−38.2) rounds to −1: e^−38.2 is below
+    // half an ulp of 1), so the call is skipped; the fastest observers of a moving damper are
+    // there most of the time.
+    if s.abs() > TANH_SATURATED {
+        return 1.0_f64.copysign(s);
+    }
     let e = (-2.0 * s.abs()).exp_m1();
     (-e / (2.0 + e)).copysign(s)
 }
+
+/// Where [`tanh`]'s formula reaches ±1 (see there).
+const TANH_SATURATED: f64 = 19.1;
 
 impl BwIdentifier {
     /// The state at `t_start`: w = 0, û = 0, J = 0, θ̂ = θ̂(0) and P = P0·I for every model.
@@ -337,6 +386,7 @@ impl BwIdentifier {
             samples: 0,
             skipped_samples: 0,
             dead_zone_samples: 0,
+            memo: Default::default(),
         }
     }
 
@@ -389,7 +439,7 @@ impl BwIdentifier {
         if finite && shared.enabled && !update {
             self.dead_zone_samples += 1;
         }
-        let cost_weight = (-ts / settings.selection_time).exp();
+        let cost_weight = self.memo[0].exp(-ts / settings.selection_time);
         let track = finite && shared.enabled;
         let scaled_target = target / reference::F;
         let limits = rls::Limits {
@@ -448,7 +498,7 @@ impl BwIdentifier {
         }
         self.sample_u_hat = u_hat;
         // û_{k+1} = a·û_k + (1 − a)·v_k, a = exp(−η̂·Ts)
-        let a = (-settings.eta * ts).exp();
+        let a = self.memo[1].exp(-settings.eta * ts);
         let next = a * u_hat + (1.0 - a) * v;
         if next.is_finite() {
             self.u_hat = next;
@@ -484,8 +534,14 @@ impl BwIdentifier {
     pub fn recovered(&self, v: f64) -> SlidingValues {
         let theta = |i: usize| self.theta_term(self.reported, i);
         let quadratic = |i: usize| theta(i) + v * (theta(i + 1) + v * theta(i + 2));
+        // A plain loop, not `Iterator::sum`, which was called out of line at every output read;
+        // the same additions in the same order from −0.0 (sum's start), so the same bits.
+        let mut yield_force = -0.0;
+        for j in 0..OBSERVERS {
+            yield_force += quadratic(3 * j);
+        }
         SlidingValues {
-            yield_force: (0..OBSERVERS).map(|j| quadratic(3 * j)).sum(),
+            yield_force,
             post_yield_damping: quadratic(TERM_XDOT),
             stiffness: theta(TERM_X),
             force_offset: theta(TERM_ONE),
@@ -573,6 +629,13 @@ mod tests {
             assert!((exact - w).abs() < 1e-5, "{w0} {s}: {exact} vs {w}");
         }
         assert_eq!(observer_step(1.0, 1e300), 1.0);
+        // the shortcut beyond TANH_SATURATED is what the formula gives
+        for s in [19.1_f64, 19.1000001, 20.0, 38.0, 700.0] {
+            let e = (-2.0 * s).exp_m1();
+            assert_eq!(-e / (2.0 + e), 1.0, "{s}");
+            assert_eq!(tanh(s), 1.0);
+            assert_eq!(tanh(-s), -1.0);
+        }
         assert!(observer_step(0.5, f64::MAX).is_finite());
     }
 }

@@ -146,7 +146,10 @@ pub fn update_padded<const N: usize, const R: usize>(
             *qi = pij.mul_add(uj, *qi);
         }
     }
-    let information = u.iter().zip(&q).fold(0.0, |sum, (a, b)| a.mul_add(*b, sum));
+    // uᵀ·q in four interleaved partial sums (whole vectors; u padded with zeros like q)
+    let mut padded_u = [0.0; R];
+    padded_u[..N].copy_from_slice(&u);
+    let information = lane_sum(&padded_u, &q);
     if !(information >= 0.0 && information <= information_max * lambda) {
         return false;
     }
@@ -159,7 +162,9 @@ pub fn update_padded<const N: usize, const R: usize>(
     let diagonal: [f64; N] = std::array::from_fn(|i| p[i][i]);
     let reduced: [f64; N] =
         std::array::from_fn(|i| diagonal[i] - q[i] * q[i] * inverse_denominator);
-    let trace = reduced.iter().sum::<f64>() / lambda;
+    let mut padded_reduced = [0.0; R];
+    padded_reduced[..N].copy_from_slice(&reduced);
+    let trace = lane_sum(&padded_reduced, &[1.0; R]) / lambda;
     let factor = limits.factor(trace);
     let scale = (factor * inverse_denominator).sqrt();
     let r: [f64; R] = std::array::from_fn(|i| q[i] * scale);
@@ -181,4 +186,23 @@ pub fn update_padded<const N: usize, const R: usize>(
         }
     }
     true
+}
+
+/// Σ a_i·b_i over whole 4-wide vectors: four interleaved fused sums, then (s0 + s1) + (s2 + s3).
+/// One vector instruction per four terms where a single running sum is one per term.
+#[inline(always)]
+fn lane_sum<const R: usize>(a: &[f64; R], b: &[f64; R]) -> f64 {
+    let mut lanes = [0.0; 4];
+    for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        for l in 0..4 {
+            lanes[l] = ca[l].mul_add(cb[l], lanes[l]);
+        }
+    }
+    // the tail, if R is not a multiple of four (the Bouc-Wen bank's R = 24 has none)
+    let tail = R - R % 4;
+    let rest = a[tail..]
+        .iter()
+        .zip(&b[tail..])
+        .fold(0.0, |sum, (x, y)| x.mul_add(*y, sum));
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest
 }
