@@ -71,8 +71,8 @@ def test_remapped_prefixes_longest_last():
 
 @pytest.mark.skipif(not shutil.which("llvm-nm-14") or not shutil.which("llvm-readobj-14"), reason="llvm-14 tools")
 def test_check_binary_on_the_default_linux_build():
-    """The default (not --platforms) Linux binary: exactly the FMI exports and system libraries,
-    but its panic locations keep this checkout's paths, which the release check must report."""
+    """The default (not --platforms) Linux binary: exactly the FMI exports and system libraries;
+    the same bytes with this checkout's path in a string are reported."""
     so = ROOT / "target" / "release" / "libmrdamper_fmu.so"
     if not so.is_file():
         pytest.skip("no default build (python3 packaging/build_fmu.py)")
@@ -81,7 +81,9 @@ def test_check_binary_on_the_default_linux_build():
     assert "109 exports (34 fmi2, 75 fmi3, 0 other)" in summary
     assert detail.startswith("glibc ")
     assert [p for p in problems if not p.startswith("holds build paths")] == []
-    assert any(str(ROOT) in p for p in problems), "the default build's paths went unnoticed"
+    dirty = data + f"\0{ROOT}/src/model/plant.rs\0".encode()
+    problems, _, _ = build_fmu.check_binary("linux64", dirty, ["x86_64"], "MRDamper")
+    assert any(f"{ROOT}/src/model/plant.rs" in p for p in problems), "a build path went unnoticed"
     # a wrong machine is reported
     problems, _, _ = build_fmu.check_binary("linux64", data, ["aarch64"], "MRDamper")
     assert any("built for ['x86_64'], expected ['aarch64']" in p for p in problems)
