@@ -12,7 +12,7 @@
  *     cc -O2 -o libm libm.c -lm         x86_64-w64-mingw32-gcc -O2 -o libm.exe libm.c -lmsvcrt
  *     libm calls.bin results.bin
  *   (-lmsvcrt first, before MinGW's libmingwex, as rustc links the DLL: exp and pow from
- *   msvcrt.dll, expm1 from libmingwex.) tests/platforms/run compares the two results files.
+ *   msvcrt.dll, expm1 from libmingwex.) tests/platforms/libm_calls.py compares the two results.
  *
  * A record is one byte (e, m or p), the two arguments and the result, little-endian doubles.
  */
