@@ -1,8 +1,9 @@
 """The release checks of packaging/build_fmu.py --platforms and the comparison of
 tests/platforms/compare.py, on inputs made to pass and made to fail: a check that cannot fail
 proves nothing. The cross builds and the wine tests themselves run in scripts/release
-(tests/platforms/run); these tests need none of their tools (the llvm-14 ones are used when
-present).
+(tests/platforms/run); these tests need none of their tools but llvm-14's (scripts/setup
+installs them). The FMI type layouts across targets (tests/platforms/fmi_layouts.py) need zig
+and run in scripts/release.
 """
 
 from __future__ import annotations
@@ -69,13 +70,13 @@ def test_remapped_prefixes_longest_last():
     assert str(ROOT) in prefixes and str(ROOT / "target" / "cross") in prefixes
 
 
-@pytest.mark.skipif(not shutil.which("llvm-nm-14") or not shutil.which("llvm-readobj-14"), reason="llvm-14 tools")
 def test_check_binary_on_the_default_linux_build():
     """The default (not --platforms) Linux binary: exactly the FMI exports and system libraries;
-    the same bytes with this checkout's path in a string are reported."""
+    the same bytes with this checkout's path in a string are reported. (scripts/setup installs
+    the llvm-14 tools; scripts/test builds the binary before the Python tests.)"""
+    assert shutil.which("llvm-nm-14") and shutil.which("llvm-readobj-14"), "llvm-14 tools: run scripts/setup"
     so = ROOT / "target" / "release" / "libmrdamper_fmu.so"
-    if not so.is_file():
-        pytest.skip("no default build (python3 packaging/build_fmu.py)")
+    assert so.is_file(), "no default build: python3 packaging/build_fmu.py"
     data = build_fmu.binary_bytes(so, strip=True)
     problems, summary, detail = build_fmu.check_binary("linux64", data, ["x86_64"], "MRDamper")
     assert "109 exports (34 fmi2, 75 fmi3, 0 other)" in summary
@@ -134,10 +135,3 @@ def test_compare_spread(tmp_path):
     # the spread of a resumed file: its rows pair with A's rows from --skip-a on
     tail = _rows(tmp_path / "t", names, [[3.0, 4.0 * (1 + 5e-6)]])
     assert _compare(a, tail, "--skip-a", 1, "--spread", spread).returncode == 0
-
-
-@pytest.mark.skipif(not (ROOT / "target" / "release-venv" / "bin" / "python").exists(), reason="zig: scripts/release installs it")
-def test_fmi_layouts_agree():
-    result = subprocess.run([sys.executable, str(PLATFORMS / "fmi_layouts.py")], capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert result.stdout.count("agrees with x86_64-linux-gnu") == 6
