@@ -44,6 +44,7 @@ except ModuleNotFoundError:  # not pip-installed: use the package from the repos
     sys.path.insert(0, str(ROOT / "python"))
     import mrdamper_fmu as mr
 from mrdamper_fmu import building as b
+from mrdamper_fmu import docs_output
 # The cases (controllers, LQR weights, identifier models, the command filter): one definition, in
 # mrdamper_fmu.building, shared with mrdamper-sweep.
 from mrdamper_fmu.building import CASES, INVERSE_CASES, LQR, SMOOTHING, V_INVERSE_CASES, case_kwargs
@@ -110,28 +111,11 @@ NEUTRAL_OPTIONS = {"fmu", "quiet", "out_dir"}
 REGENERATION = "`.venv/bin/python examples/building.py --quiet`"
 
 
-def _inside(path: Path, directory: Path) -> bool:
-    p, d = path.resolve(), directory.resolve()
-    return p == d or p.is_relative_to(d)
-
-
 def output_dir(ap: argparse.ArgumentParser, args) -> Path:
-    """Where the files go: docs/ for the documented regeneration (the default options), else
-    --out-dir or target/building/. The committed docs/ must only ever hold the full default run
-    (the README quotes it); a short or partial run there would silently replace it."""
-    changed = [f"--{k.replace('_', '-')}" for k, v in vars(args).items()
-               if k not in NEUTRAL_OPTIONS and v != ap.get_default(k)]
-    for what, path in (("--out-dir", args.out_dir), ("--json", args.json)):
-        if changed and path is not None and _inside(path, DOCS):
-            ap.error(f"{what} {path} is inside docs/, which holds the default run only (written by "
-                     f"{REGENERATION}); with {', '.join(changed)} choose a directory outside docs/")
-    if args.out_dir is not None:
-        return args.out_dir
-    if not changed:
-        return DOCS
-    print(f"non-default options ({', '.join(changed)}): writing to {DEFAULT_OUT} (docs/ holds the default "
-          f"run only, written by {REGENERATION}; --out-dir DIR to choose)")
-    return DEFAULT_OUT
+    """docs/ for the documented regeneration (the default options), else --out-dir or target/building/
+    (mrdamper_fmu.docs_output.output_dir)."""
+    return docs_output.output_dir(ap, args, docs=DOCS, default_out=DEFAULT_OUT,
+                                  neutral=NEUTRAL_OPTIONS, regeneration=REGENERATION)
 
 
 def run_cases(cases, gm, frame, dt, duration, fmu, v_max, progress, force_factor=1.0):

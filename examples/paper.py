@@ -48,6 +48,7 @@ try:
 except ModuleNotFoundError:  # not pip-installed: use the package from the repository
     sys.path.insert(0, str(ROOT / "python"))
     import mrdamper_fmu as mr
+from mrdamper_fmu import docs_output
 
 VOLTS = [f"{v:g}" for v in mr.EXP2_VOLTAGES]
 RECOVERED_VOLTAGES = (0.0, 1.0, 2.25)
@@ -407,27 +408,11 @@ NEUTRAL_OPTIONS = {"fmu", "cli", "quiet", "out_dir"}
 REGENERATION = "`.venv/bin/python examples/paper.py --fmu target/fmu/MRDamper.fmu --quiet` (scripts/paper)"
 
 
-def _inside(path: Path, directory: Path) -> bool:
-    p, d = path.resolve(), directory.resolve()
-    return p == d or p.is_relative_to(d)
-
-
 def output_dir(ap: argparse.ArgumentParser, args) -> Path:
-    """Where the files go: docs/ for the documented regeneration (the default options), else
-    --out-dir or target/paper/. The committed docs/ must only ever hold the default run."""
-    changed = [f"--{k.replace('_', '-')}" for k, v in vars(args).items()
-               if k not in NEUTRAL_OPTIONS and v != ap.get_default(k)]
-    for what, path in (("--out-dir", args.out_dir), ("--json", args.json)):
-        if changed and path is not None and _inside(path, DOCS):
-            ap.error(f"{what} {path} is inside docs/, which holds the default run only (written by "
-                     f"{REGENERATION}); with {', '.join(changed)} choose a directory outside docs/")
-    if args.out_dir is not None:
-        return args.out_dir
-    if not changed:
-        return DOCS
-    print(f"non-default options ({', '.join(changed)}): writing to {DEFAULT_OUT} (docs/ holds the default "
-          f"run only, written by {REGENERATION}; --out-dir DIR to choose)")
-    return DEFAULT_OUT
+    """docs/ for the documented regeneration (the default options), else --out-dir or target/paper/
+    (mrdamper_fmu.docs_output.output_dir)."""
+    return docs_output.output_dir(ap, args, docs=DOCS, default_out=DEFAULT_OUT,
+                                  neutral=NEUTRAL_OPTIONS, regeneration=REGENERATION)
 
 
 def find_cli() -> Path | None:
