@@ -345,15 +345,14 @@ def build_paths() -> list[str]:
 
 def leaked_paths(data: bytes, paths: list[str]) -> list[str]:
     """The strings of `data` (runs of printable bytes, as strings(1) reads them) holding one of
-    `paths`, at most five."""
-    hits = []
+    `paths`, each once, in the order they occur (all of them: a caller that shows a few must
+    not hide the rest from a caller that checks for one)."""
+    hits = {}
     for m in re.finditer(rb"[\x20-\x7e]{4,}", data):
         s = m.group().decode("ascii")
         if any(p in s for p in paths):
-            hits.append(s[:160])
-            if len(hits) == 5:
-                break
-    return hits
+            hits.setdefault(s[:160], None)
+    return list(hits)
 
 
 def macho_install_name(path: Path) -> str:
@@ -414,7 +413,8 @@ def check_binary(
             problems.append(f"loads {', '.join(bad)}, not a system library of {platform}")
         leaks = leaked_paths(data, build_paths())
         if leaks:
-            problems.append("holds build paths: " + " | ".join(leaks))
+            more = f" (and {len(leaks) - 5} more)" if len(leaks) > 5 else ""
+            problems.append(f"holds {len(leaks)} build path(s): " + " | ".join(leaks[:5]) + more)
         detail = ""
         if platform.startswith("darwin"):
             want = MACOS_INSTALL_NAME.format(model_identifier=model_identifier)

@@ -9,6 +9,7 @@ and run in scripts/release.
 from __future__ import annotations
 
 import importlib.util
+import re
 import shutil
 import struct
 import subprocess
@@ -81,10 +82,18 @@ def test_check_binary_on_the_default_linux_build():
     problems, summary, detail = build_fmu.check_binary("linux64", data, ["x86_64"], "MRDamper")
     assert "109 exports (34 fmi2, 75 fmi3, 0 other)" in summary
     assert detail.startswith("glibc ")
-    assert [p for p in problems if not p.startswith("holds build paths")] == []
-    dirty = data + f"\0{ROOT}/src/model/plant.rs\0".encode()
+    # the default build is not remapped: it holds this checkout's paths (panic locations)
+    assert [p for p in problems if not re.match(r"holds \d+ build path", p)] == []
+    # a path added to those bytes is found among all the others, wherever it lands in the
+    # list (a file name no source has, so it cannot be there already)
+    added = f"{ROOT}/src/model/not_a_source_file.rs"
+    dirty = data + f"\0{added}\0".encode()
+    paths = build_fmu.build_paths()
+    assert added not in build_fmu.leaked_paths(data, paths)
+    assert set(build_fmu.leaked_paths(dirty, paths)) - set(build_fmu.leaked_paths(data, paths)) == {added}
     problems, _, _ = build_fmu.check_binary("linux64", dirty, ["x86_64"], "MRDamper")
-    assert any(f"{ROOT}/src/model/plant.rs" in p for p in problems), "a build path went unnoticed"
+    count = len(build_fmu.leaked_paths(dirty, paths))
+    assert any(p.startswith(f"holds {count} build path(s)") for p in problems), problems
     # a wrong machine is reported
     problems, _, _ = build_fmu.check_binary("linux64", data, ["aarch64"], "MRDamper")
     assert any("built for ['x86_64'], expected ['aarch64']" in p for p in problems)
