@@ -146,32 +146,44 @@ pub fn update_padded<const N: usize, const R: usize>(
             *qi = pij.mul_add(uj, *qi);
         }
     }
-    // uᵀ·q in four interleaved partial sums (whole vectors; u padded with zeros like q)
-    let mut padded_u = [0.0; R];
-    padded_u[..N].copy_from_slice(&u);
+    // uᵀ·q in four interleaved partial sums over whole vectors. The padding lanes of q are 0
+    // (P's padding rows are), so any finite u there adds an exact 0: they repeat u's last
+    // element. (Zeros there made LLVM build the last vector with vmovq xmm, xmm in its
+    // 66 0F D6 encoding, which valgrind 3.19 — Debian 12's, the benchmarks' callgrind and the
+    // sanitizers' memcheck — cannot decode; a non-finite u makes the sum NaN either way.)
+    let padded_u: [f64; R] = std::array::from_fn(|i| u[i.min(N - 1)]);
     let information = lane_sum(&padded_u, &q);
     if !(information >= 0.0 && information <= information_max * lambda) {
         return false;
     }
     let denominator = lambda + information;
     let gain_error = error / denominator;
-    let next_theta = SVector::<f64, N>::from_fn(|i, _| theta[i] + q[i] * gain_error);
+    // Everything below runs over whole padded vectors, the padding lanes (i ≥ N) masked out of
+    // the checks: a scalar loop over N = 23 with its tail cost as much as the rank-one update.
+    let mut next_theta = [0.0; R];
+    next_theta[..N].copy_from_slice(theta.as_slice());
+    for (t, &qi) in next_theta.iter_mut().zip(&q) {
+        *t += qi * gain_error;
+    }
     // The new diagonal first: it decides the trace cap (folded into the factor f) and whether
-    // the update is representable.
+    // the update is representable. Its padding lanes are 1 (q is 0 there): they pass every
+    // check below and the trace weighs them by 0.
     let inverse_denominator = 1.0 / denominator;
-    let diagonal: [f64; N] = std::array::from_fn(|i| p[i][i]);
-    let reduced: [f64; N] =
+    let mut diagonal = [1.0; R];
+    for (i, d) in diagonal.iter_mut().enumerate().take(N) {
+        *d = p[i][i];
+    }
+    let reduced: [f64; R] =
         std::array::from_fn(|i| diagonal[i] - q[i] * q[i] * inverse_denominator);
-    let mut padded_reduced = [0.0; R];
-    padded_reduced[..N].copy_from_slice(&reduced);
-    let trace = lane_sum(&padded_reduced, &[1.0; R]) / lambda;
+    let in_trace: [f64; R] = std::array::from_fn(|i| if i < N { 1.0 } else { 0.0 });
+    let trace = lane_sum(&reduced, &in_trace) / lambda;
     let factor = limits.factor(trace);
     let scale = (factor * inverse_denominator).sqrt();
     let r: [f64; R] = std::array::from_fn(|i| q[i] * scale);
     // Representable: θ finite, and the new diagonal, as the update below stores it, finite and
     // positive (before and after the cap), checked over whole arrays without branches (`&`).
     let mut ok = scale.is_finite() & trace.is_finite();
-    for i in 0..N {
+    for i in 0..R {
         // P_ii − q_i²/d before the cap and λ (dividing by λ ∈ (0, 1] keeps its sign)
         let after = (-r[i]).mul_add(r[i], diagonal[i] * factor);
         ok &= (reduced[i] > 0.0) & (after > 0.0) & (after <= f64::MAX) & next_theta[i].is_finite();
@@ -179,7 +191,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     if !ok {
         return false;
     }
-    *theta = next_theta;
+    theta.as_mut_slice().copy_from_slice(&next_theta[..N]);
     for (column, &rj) in p.iter_mut().zip(&r) {
         for (pij, &ri) in column.iter_mut().zip(&r) {
             *pij = (-ri).mul_add(rj, *pij * factor);
