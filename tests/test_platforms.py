@@ -144,3 +144,23 @@ def test_compare_spread(tmp_path):
     # the spread of a resumed file: its rows pair with A's rows from --skip-a on
     tail = _rows(tmp_path / "t", names, [[3.0, 4.0 * (1 + 5e-6)]])
     assert _compare(a, tail, "--skip-a", 1, "--spread", spread).returncode == 0
+
+
+@pytest.mark.parametrize("identifier_model", [1, 2, 3])
+def test_valgrind_runs_the_default_linux_build(tmp_path, identifier_model):
+    """valgrind (callgrind for the benchmarks, memcheck and helgrind for the sanitizers' fallback)
+    decodes every instruction the FMU executes, its AVX2+FMA paths included: Debian 12's
+    valgrind 3.19 cannot decode vmovq xmm, xmm in its 66 0F D6 form, which LLVM emits for some
+    vector code, and stops the program with SIGILL. A short run of experiment 1 through the C
+    harness per identifier model, under valgrind's no-op tool."""
+    assert shutil.which("valgrind"), "valgrind: run scripts/setup"
+    so = ROOT / "target" / "release" / "libmrdamper_fmu.so"
+    assert so.is_file(), "no default build: python3 packaging/build_fmu.py"
+    harness = tmp_path / "harness"
+    subprocess.run(["cc", "-O2", "-o", str(harness), str(ROOT / "benches" / "harness.c"), "-ldl", "-lm"], check=True)
+    run = subprocess.run(["valgrind", "--tool=none", "--error-exitcode=3", str(harness), str(so),
+                          str(ROOT / "modelDescription" / "modelDescription.xml"), "0.05", "0.001",
+                          f"identifier_model={identifier_model}"], capture_output=True, text=True, timeout=300)
+    assert "unhandled instruction" not in run.stderr and "Unrecognised instruction" not in run.stderr, run.stderr[-2000:]
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "checksum" in run.stdout
