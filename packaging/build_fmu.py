@@ -43,8 +43,9 @@ by zig through cargo-zigbuild, joined by llvm-lipo into one universal binary for
 FMI 3.0 FMU gets each architecture's own) with Debian's Rust and -Zbuild-std. Those builds keep no
 path of this machine (--remap-path-prefix, no debug info), and each binary is checked before it is
 packaged: exactly the FMI functions of src/fmi/names.rs exported, only system libraries loaded,
-the expected machine, no build path in it, on macOS the install name; a failed check fails the
-build. The documentation's platform list then says for each binary what it needs and how far it
+the expected machine, none of the C library's platform-dependent math functions imported (the
+model's come from src/model/math.rs: the same bits on every platform), no build path in it, on
+macOS the install name; a failed check fails the build. The documentation's platform list then says for each binary what it needs and how far it
 is tested. Without --platforms nothing of this runs: the default build is the host's, as above.
 
 The documentation template holds both versions' text: ``<!--fmi2-->...<!--/fmi2-->`` and
@@ -320,6 +321,33 @@ def dependencies(platform: str, path: Path) -> list[str]:
     return [line.strip() for line in (m.group(1) if m else "").splitlines() if line.strip()]
 
 
+def imported_names(platform: str, path: Path) -> list[str]:
+    """The function names the binary takes from other libraries (Mach-O: without the leading
+    underscore of C symbols; ELF: without the symbol version)."""
+    if platform.startswith("win"):
+        out = run_tool([tool("llvm-readobj-14", "llvm-readobj", hint="apt llvm-14"), "--coff-imports", str(path)])
+        return sorted(set(re.findall(r"^\s*Symbol: (\S+)", out, re.M)))
+    if platform.startswith("darwin"):
+        out = run_tool([tool("llvm-nm-14", "llvm-nm", hint="apt llvm-14"), "--undefined-only", "--arch=all", str(path)])
+        names = [line.split()[-1] for line in out.splitlines() if line.strip() and not line.endswith(":")]
+        return sorted(set(n[1:] if n.startswith("_") else n for n in names))
+    out = run_tool([tool("llvm-nm-14", "llvm-nm", "nm", hint="apt llvm-14"), "-D", "--undefined-only", str(path)])
+    return sorted(set(line.split()[-1].split("@")[0] for line in out.splitlines() if line.strip()))
+
+
+# The C library's functions whose results are not defined to the bit (every libm rounds them its
+# own way: MinGW's expm1 is one ulp off glibc's in 5-13 % of the FMU's calls). The model takes
+# them from Rust (src/model/math.rs), so that every platform gives the same bits; an import of
+# one of them would undo that. (sqrt, fma, floor, ceil, trunc, fabs, fmod are exact: allowed.)
+PLATFORM_DEPENDENT_MATH = {
+    f"{name}{suffix}"
+    for name in ("exp", "exp2", "exp10", "expm1", "log", "log2", "log10", "log1p", "pow", "cbrt", "hypot",
+                 "sin", "cos", "tan", "sincos", "asin", "acos", "atan", "atan2",
+                 "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "erf", "erfc", "lgamma", "tgamma")
+    for suffix in ("", "f", "l")
+}
+
+
 def disallowed(platform: str, libs: list[str]) -> list[str]:
     if platform.startswith("win"):
         return [d for d in libs if d.lower() not in ALLOWED_DLLS and not d.lower().startswith(ALLOWED_DLL_PREFIXES)]
@@ -384,8 +412,8 @@ def check_binary(
     """Checks one binary as it is packaged (FMI 2.0 platform `platform`): (problems, summary,
     the minimum system version it needs, for the documentation).
     It must export exactly the FMI functions of src/fmi/names.rs, load only the platform's system
-    libraries, be built for `expected_archs` and hold no path of this machine; a macOS binary
-    also has the install name MACOS_INSTALL_NAME."""
+    libraries, import none of PLATFORM_DEPENDENT_MATH, be built for `expected_archs` and hold no
+    path of this machine; a macOS binary also has the install name MACOS_INSTALL_NAME."""
     problems: list[str] = []
     archs = architectures(data)
     if archs != sorted(expected_archs):
@@ -411,6 +439,10 @@ def check_binary(
         bad = disallowed(platform, libs)
         if bad:
             problems.append(f"loads {', '.join(bad)}, not a system library of {platform}")
+        math = sorted(set(imported_names(platform, path)) & PLATFORM_DEPENDENT_MATH)
+        if math:
+            problems.append(f"imports the C library's {', '.join(math)}: its bits differ between platforms "
+                            "(take it from src/model/math.rs)")
         leaks = leaked_paths(data, build_paths())
         if leaks:
             more = f" (and {len(leaks) - 5} more)" if len(leaks) > 5 else ""

@@ -71,7 +71,7 @@ def test_remapped_prefixes_longest_last():
     assert str(ROOT) in prefixes and str(ROOT / "target" / "cross") in prefixes
 
 
-def test_check_binary_on_the_default_linux_build():
+def test_check_binary_on_the_default_linux_build(tmp_path):
     """The default (not --platforms) Linux binary: exactly the FMI exports and system libraries;
     the same bytes with this checkout's path in a string are reported. (scripts/setup installs
     the llvm-14 tools; scripts/test builds the binary before the Python tests.)"""
@@ -94,6 +94,19 @@ def test_check_binary_on_the_default_linux_build():
     problems, _, _ = build_fmu.check_binary("linux64", dirty, ["x86_64"], "MRDamper")
     count = len(build_fmu.leaked_paths(dirty, paths))
     assert any(p.startswith(f"holds {count} build path(s)") for p in problems), problems
+    # no C-library math whose bits differ between platforms (src/model/math.rs): checked on the
+    # names the binary imports; one of them among those names is reported
+    imports = build_fmu.imported_names("linux64", so)
+    assert "malloc" in imports and not set(imports) & build_fmu.PLATFORM_DEPENDENT_MATH
+    assert {"exp", "expm1", "pow", "sinf"} <= build_fmu.PLATFORM_DEPENDENT_MATH
+    assert not {"sqrt", "fma", "floor", "ceil", "fabs"} & build_fmu.PLATFORM_DEPENDENT_MATH
+    # a binary that takes expm1 and exp from the C library is reported
+    src = tmp_path / "uses_libm.c"
+    src.write_text("#include <math.h>\ndouble f(double x) { return expm1(x) + exp(-x); }\n")
+    lib = tmp_path / "uses_libm.so"
+    subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-fno-builtin", "-o", str(lib), str(src), "-lm"], check=True)
+    problems, _, _ = build_fmu.check_binary("linux64", lib.read_bytes(), ["x86_64"], "MRDamper")
+    assert any(p.startswith("imports the C library's exp, expm1:") for p in problems), problems
     # a wrong machine is reported
     problems, _, _ = build_fmu.check_binary("linux64", data, ["aarch64"], "MRDamper")
     assert any("built for ['x86_64'], expected ['aarch64']" in p for p in problems)

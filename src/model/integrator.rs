@@ -9,6 +9,7 @@
 //! adaptive loop itself is `step_control`'s (src/model/step_control.rs), shared with the Rosenbrock method.
 //! Everything lives on the stack: `[f64; N]` states, no allocation, no dynamic dispatch.
 
+use super::math;
 use super::step_control::{ErrorNorm, StepControl, Stepper, Trial};
 // The step-size loop's results live with the loop, below both integrators; their paths here
 // are the ones the rest of the crate uses.
@@ -214,7 +215,7 @@ impl<S: OdeSystem<N>, const N: usize> Stepper<S, N> for DopriStepper<N> {
         let h1 = if d1.max(d2) <= 1e-15 {
             (h0 * 1e-3).max(1e-6)
         } else {
-            (0.01 / d1.max(d2)).powf(0.2)
+            math::pow(0.01 / d1.max(d2), 0.2)
         };
         (100.0 * h0).min(h1).min(duration)
     }

@@ -6,6 +6,7 @@
 
 pub mod identify;
 pub mod integrator;
+pub mod math;
 pub mod params;
 pub mod plant;
 mod plant_ode;

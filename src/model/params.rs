@@ -1,6 +1,7 @@
 //! Plant parameters of the Spencer et al. (1997) Bouc-Wen MR damper (docs/model.md §1, Eqs. 1-3),
 //! the two named presets, and their validation.
 
+use super::math;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -214,7 +215,7 @@ impl PlantParameters {
         if self.n == 2.0 {
             base.sqrt()
         } else {
-            base.powf(1.0 / self.n)
+            math::pow(base, 1.0 / self.n)
         }
     }
 

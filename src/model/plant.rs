@@ -1,5 +1,6 @@
 //! The Spencer Bouc-Wen MR damper (docs/model.md §1): Eqs. (1a)-(1c), (2) and (3).
 
+use super::math;
 use super::params::PlantParameters;
 use serde::{Deserialize, Serialize};
 
@@ -67,7 +68,7 @@ impl PlantParameters {
         } else if self.n == 1.0 {
             (1.0, abs_z)
         } else {
-            let p = abs_z.powf(self.n - 1.0);
+            let p = math::pow(abs_z, self.n - 1.0);
             (p, p * abs_z)
         }
     }
@@ -139,7 +140,7 @@ impl VoltageRamp {
 
     /// [`VoltageRamp::filtered`] with e^(−ητ) of a held voltage from `memo` (the same bits).
     pub fn filtered_with(&self, eta: f64, u0: f64, tau: f64, memo: &mut DecayMemo) -> f64 {
-        let decay = |u: f64, dt: f64| u * (-eta * dt).exp();
+        let decay = |u: f64, dt: f64| u * math::exp(-eta * dt);
         if self.slope == 0.0 {
             let v = self.v0.max(0.0);
             return v + (u0 - v) * memo.decay(eta, tau);
@@ -171,7 +172,7 @@ impl VoltageRamp {
     /// Eq. (3) for the unclipped linear voltage a + slope·τ.
     fn filtered_linear(&self, eta: f64, u0: f64, a: f64, tau: f64) -> f64 {
         let lag = self.slope / eta;
-        a + self.slope * tau - lag + (u0 - a + lag) * (-eta * tau).exp()
+        a + self.slope * tau - lag + (u0 - a + lag) * math::exp(-eta * tau)
     }
 }
 
@@ -215,7 +216,7 @@ impl DecayMemo {
                 return value;
             }
         }
-        let value = (-eta * tau).exp();
+        let value = math::exp(-eta * tau);
         self.keys[self.next] = key;
         self.values[self.next] = value;
         self.next ^= 1;

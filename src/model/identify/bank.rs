@@ -14,6 +14,7 @@
 use super::paper::IdentifierSettings;
 use super::rls;
 use super::{SlidingValues, SteadyMap};
+use crate::model::math;
 use crate::model::params::{check, ParameterError};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -369,7 +370,7 @@ impl BankIdentifier {
 /// (1 − e^(−c))/c → 1.
 #[inline]
 fn exact_step(z: f64, c: f64, travel: f64) -> f64 {
-    let e_m1 = (-c).exp_m1();
+    let e_m1 = math::exp_m1(-c);
     let phi = if c > 1e-12 { -e_m1 / c } else { 1.0 };
     let next = z * (1.0 + e_m1) + travel * phi;
     if next.is_finite() {

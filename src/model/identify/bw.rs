@@ -18,6 +18,7 @@
 use super::paper::IdentifierSettings;
 use super::rls;
 use super::{SlidingValues, SteadyMap};
+use crate::model::math;
 use crate::model::params::{check, ParameterError};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -314,7 +315,7 @@ impl ExpMemo {
     fn exp(&mut self, x: f64) -> f64 {
         if x.to_bits() != self.argument {
             self.argument = x.to_bits();
-            self.value = x.exp();
+            self.value = math::exp(x);
         }
         self.value
     }
@@ -357,7 +358,7 @@ fn tanh(s: f64) -> f64 {
     if s.abs() > TANH_SATURATED {
         return 1.0_f64.copysign(s);
     }
-    let e = (-2.0 * s.abs()).exp_m1();
+    let e = math::exp_m1(-2.0 * s.abs());
     (-e / (2.0 + e)).copysign(s)
 }
 
@@ -631,7 +632,7 @@ mod tests {
         assert_eq!(observer_step(1.0, 1e300), 1.0);
         // the shortcut beyond TANH_SATURATED is what the formula gives
         for s in [19.1_f64, 19.1000001, 20.0, 38.0, 700.0] {
-            let e = (-2.0 * s).exp_m1();
+            let e = math::exp_m1(-2.0 * s);
             assert_eq!(-e / (2.0 + e), 1.0, "{s}");
             assert_eq!(tanh(s), 1.0);
             assert_eq!(tanh(-s), -1.0);

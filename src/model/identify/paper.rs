@@ -3,6 +3,7 @@
 //! with a forgetting factor (Eq. 14) and the recovery of the physical parameters (Eq. 17).
 
 use super::{SlidingValues, SteadyMap};
+use crate::model::math;
 use crate::model::params::{check, ParameterError};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -324,7 +325,7 @@ impl Identifier {
         // One expm1 gives both factors: e^(−c) = 1 + expm1(−c) (absolute error ≤ 1.1e-16,
         // and ẑ·e^(−c) only matters where e^(−c) is not small), and (1 − e^(−c))/c, → 1 as
         // c → 0, keeps its small-c digits.
-        let e_m1 = (-c).exp_m1();
+        let e_m1 = math::exp_m1(-c);
         let decay = 1.0 + e_m1;
         let phi = if c > 1e-12 { -e_m1 / c } else { 1.0 };
         let z = self.z_hat * decay + xdot * h * phi;

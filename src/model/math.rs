@@ -1,0 +1,62 @@
+//! The model's transcendental functions, with the same bits on every platform.
+//!
+//! `f64::exp`, `exp_m1` and `powf` call the platform's C library, and those libraries differ in
+//! the last bit of some results: MinGW-w64's `expm1` (the Windows DLL's) is one ulp off glibc's
+//! in 5-13 % of the calls of experiment 1, and the identifiers' recursive least squares carry
+//! such a difference up to 1e-8 (the paper's), 5e-4 (the observer bank's) and 1e-5 (the
+//! Bouc-Wen bank's) relative in their estimates (docs/platforms.md); macOS's libm is a third
+//! implementation. These are the `libm` crate's instead (Rust's port of musl's, itself
+//! FreeBSD's msun): plain IEEE operations compiled into this crate, and Rust never contracts
+//! a·b + c into a fused multiply-add, so the same arguments give the same bits on every target.
+//! Accuracy: below 1 ulp (musl's bounds), as glibc's.
+//!
+//! `sqrt`, `abs`, `copysign` and `mul_add` need no such care: IEEE 754 defines their results
+//! exactly (the dispatched RLS uses the FMA instruction; without it, `mul_add` is the C
+//! library's `fma`, exact in glibc and UCRT).
+
+/// e^x.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// e^x − 1, accurate for small x.
+#[inline]
+pub fn exp_m1(x: f64) -> f64 {
+    libm::expm1(x)
+}
+
+/// x^y.
+#[inline]
+pub fn pow(x: f64, y: f64) -> f64 {
+    libm::pow(x, y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn agrees_with_the_c_library_to_an_ulp() {
+        // Both are below one ulp of the exact result, so never more than one ulp apart (with
+        // glibc they differ in about 6 % of these arguments, by one ulp).
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        let mut x = -40.0;
+        while x < 40.0 {
+            for (ours, theirs) in [
+                (exp(x), x.exp()),
+                (exp_m1(x), x.exp_m1()),
+                (pow(x.abs(), 1.7), x.abs().powf(1.7)),
+            ] {
+                assert!(ulps(ours, theirs) <= 1, "{x}: {ours:e} vs {theirs:e}");
+            }
+            x += 0.0137;
+        }
+        assert_eq!(exp_m1(-1e-300), -1e-300);
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp_m1(-800.0), -1.0);
+        assert_eq!(exp(-800.0), 0.0);
+        assert!(exp(800.0).is_infinite());
+        assert_eq!(pow(2.0, 0.5), std::f64::consts::SQRT_2);
+    }
+}
