@@ -9,6 +9,7 @@ and run in scripts/release.
 from __future__ import annotations
 
 import importlib.util
+import math
 import re
 import shutil
 import struct
@@ -140,23 +141,56 @@ def test_compare_tolerance_and_exactness(tmp_path):
     assert _compare(a, nan).returncode == 1
 
 
-def test_compare_spread(tmp_path):
-    """With --spread, an output may differ by up to 10 times what a perturbed run of A's binary
-    moves it, and by 1e-9 where that run leaves it bit-identical (F here)."""
+def test_compare_exact_fails_on_one_ulp(tmp_path):
+    """--exact (tests/platforms/run's Windows-against-Linux criterion) fails on a single value
+    one ulp off among many, on 0.0 against -0.0 and on another NaN payload, which have no
+    relative difference; the tolerance passes those."""
+    names = ["F", "theta1", "theta2"]
+    rows = [[float(i), 1.0 / (i + 1), -2.0 ** -i] for i in range(200)]
+    a = _rows(tmp_path / "a", names, rows)
+    assert _compare(a, _rows(tmp_path / "same", names, [list(r) for r in rows]), "--exact").returncode == 0
+    moved = [list(r) for r in rows]
+    moved[150][1] = math.nextafter(moved[150][1], math.inf)
+    one_ulp = _compare(a, _rows(tmp_path / "ulp", names, moved), "--exact")
+    assert one_ulp.returncode == 1 and one_ulp.stdout.startswith("FAIL: 200 steps x 3 outputs, 199 steps bit-identical, "
+                                                                 "1 of 600 values differ (first at step 150)"), one_ulp.stdout
+    assert _compare(a, tmp_path / "ulp").returncode == 0  # 1 ulp is far below 1e-9
+    zero = [list(r) for r in rows]
+    zero[0][0] = -0.0
+    assert _compare(a, _rows(tmp_path / "zero", names, zero), "--exact").returncode == 1
+    assert _compare(a, tmp_path / "zero").returncode == 0
+    quiet, payload = struct.unpack("<d", struct.pack("<Q", 0x7FF8000000000000))[0], struct.unpack(
+        "<d", struct.pack("<Q", 0x7FF8000000000001))[0]
+    nan_a = _rows(tmp_path / "nan_a", names, [[quiet, 1.0, 2.0]])
+    nan_b = _rows(tmp_path / "nan_b", names, [[payload, 1.0, 2.0]])
+    assert _compare(nan_a, nan_a, "--exact").returncode == 0
+    assert _compare(nan_a, nan_b, "--exact").returncode == 1
+    assert _compare(nan_a, nan_b).returncode == 0
+
+
+def test_summary_reads_what_compare_writes(tmp_path):
+    """tests/platforms/summary.py builds its tables from compare.py's --json lines and run's own
+    (the harness, the states, the final states): a renamed key would fail here, not at the end
+    of a release."""
     names = ["F", "theta1"]
     a = _rows(tmp_path / "a", names, [[1.0, 2.0], [3.0, 4.0]])
-    spread = _rows(tmp_path / "p", names, [[1.0, 2.0], [3.0, 4.0 * (1 + 1e-6)]])
-    within = _rows(tmp_path / "b", names, [[1.0, 2.0 * (1 + 5e-6)], [3.0, 4.0]])
-    beyond = _rows(tmp_path / "c", names, [[1.0, 2.0 * (1 + 1e-4)], [3.0, 4.0]])
-    f_moved = _rows(tmp_path / "d", names, [[1.0 + 1e-8, 2.0], [3.0, 4.0]])
-    assert _compare(a, within).returncode == 1  # 5e-6 > 1e-9 without the spread
-    assert _compare(a, within, "--spread", spread).returncode == 0
-    assert _compare(a, beyond, "--spread", spread).returncode == 1
-    result = _compare(a, f_moved, "--spread", spread)
-    assert result.returncode == 1 and "F " in result.stdout
-    # the spread of a resumed file: its rows pair with A's rows from --skip-a on
-    tail = _rows(tmp_path / "t", names, [[3.0, 4.0 * (1 + 5e-6)]])
-    assert _compare(a, tail, "--skip-a", 1, "--spread", spread).returncode == 0
+    b = _rows(tmp_path / "b", names, [[1.0, 2.0], [3.0, math.nextafter(4.0, 0.0)]])
+    results = tmp_path / "results.jsonl"
+    assert _compare(a, a, "--exact", "--json", results, "--label", "identifier_model=1 Windows vs Linux").returncode == 0
+    assert _compare(a, b, "--exact", "--json", results, "--label",
+                    "identifier_model=1 negative control (one value one ulp off)").returncode == 1
+    assert _compare(a, a, "--exact", "--skip-a", 1, "--skip-b", 1, "--json", results, "--label",
+                    "identifier_model=1 Windows state -> Linux").returncode == 0
+    with results.open("a") as f:
+        f.write('{"label": "harness 1", "model": "1", "checksum_linux": 1.5, "checksum_windows": 1.5, '
+                '"checksum_rel": 0.0, "final_F_rel": 0.0}\n')
+        f.write('{"label": "state1", "size_linux": 10, "size_windows": 10, "bytes_differ": 0}\n')
+        f.write('{"label": "final state identifier_model=1 Windows state -> Linux", "size": 10, "same": true}\n')
+    out = subprocess.run([sys.executable, str(PLATFORMS / "summary.py"), str(results)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "| 1 | 2 of 2 | 0 of 4 | ok, bit for bit |" in out.stdout
+    assert "| 1 | one value one ulp off | 1 of 2 | 1 of 4 | 1 | 1.1e-16 | fails, as it must |" in out.stdout
+    assert "| 1 | 10 / 10 | 0 | not run | not run | bit for bit (1 steps), final state the same bytes | not run |" in out.stdout
 
 
 @pytest.mark.parametrize("identifier_model", [1, 2, 3])

@@ -2,25 +2,21 @@
 """Compares two output files of tests/platforms/fmucheck (a header line of output names, then one
 row of little-endian doubles per step).
 
-    compare.py A B [--skip-a N] [--skip-b N] [--exact | --tolerance REL]
-                   [--spread P ... [--factor K] [--spread-start N]] [--label TEXT] [--json FILE]
+    compare.py A B [--skip-a N] [--skip-b N] [--exact | --tolerance REL] [--label TEXT] [--json FILE]
 
 Rows are paired after skipping the first N of A and of B (a `resume` file starts at step K).
 The relative difference of two values a, b is |a - b| / max(|a|, |b|) (0 when they are equal,
 infinite when only one is NaN); an output's difference is the largest over the steps.
 
---exact: any difference fails. Otherwise an output fails when its difference is above its limit:
-REL (--tolerance, default 1e-9), or, with --spread, the larger of REL and K (--factor, default 10)
-times the output's spread: its largest difference between A and the files P, runs of A's binary
-whose expm1 was moved by one ulp in some calls (tests/platforms/libm.c). That spread is how far
-the last bit of one C-library function carries in the model (the identifiers' estimates amplify
-it); a difference within it is what another C library's last bits make, one far above it (or
-above REL in an output the spread leaves bit-identical, such as F) is not.
+--exact: any value whose bits differ fails (a last-bit difference, -0.0 against 0.0, another NaN
+payload); tests/platforms/run compares the Windows binary with the Linux binary this way.
+Otherwise an output fails when its difference is above REL (--tolerance, default 1e-9); values
+whose relative difference is 0 (-0.0 against 0.0, two NaNs) do not fail it.
 
 Every output with a difference above 1e-15 is listed with its largest difference, where it
-occurs, how many values differ, its spread and limit. --json appends one JSON line with the
-per-output numbers (tests/platforms/run builds its summary from them). Exit status 0 when no
-output fails, 1 when one does, 2 on a file error.
+occurs and how many values differ. --json appends one JSON line with the per-output numbers
+(tests/platforms/run builds its summary from them). Exit status 0 when no output fails, 1 when
+one does, 2 on a file error.
 """
 
 from __future__ import annotations
@@ -74,6 +70,7 @@ class Difference:
 def differences(body_a: bytes, body_b: bytes, n: int, skip_a: int, skip_b: int, rows: int) -> Difference:
     row = 8 * n
     unpack = struct.Struct(f"<{n}d").unpack_from
+    bits = struct.Struct(f"<{n}Q").unpack_from
     d = Difference(n)
     for r in range(rows):
         oa, ob = (skip_a + r) * row, (skip_b + r) * row
@@ -81,10 +78,11 @@ def differences(body_a: bytes, body_b: bytes, n: int, skip_a: int, skip_b: int, 
             d.identical_steps += 1
             continue
         va, vb = unpack(body_a, oa), unpack(body_b, ob)
+        ba, bb = bits(body_a, oa), bits(body_b, ob)
         for i in range(n):
-            if va[i] == vb[i] and math.copysign(1, va[i]) == math.copysign(1, vb[i]):
-                continue
-            if math.isnan(va[i]) and math.isnan(vb[i]):
+            # a value differs when its bits do (0.0 and -0.0, two NaNs' payloads), whatever
+            # its relative difference (0 for those)
+            if ba[i] == bb[i]:
                 continue
             rel = relative(va[i], vb[i])
             d.differing[i] += 1
@@ -105,9 +103,6 @@ def main() -> int:
     parser.add_argument("--skip-b", type=int, default=0)
     parser.add_argument("--exact", action="store_true", help="every value bit for bit")
     parser.add_argument("--tolerance", type=float, default=1e-9, help="relative difference always allowed")
-    parser.add_argument("--spread", type=Path, nargs="+", default=[], help="runs of A's binary with a perturbed expm1")
-    parser.add_argument("--spread-start", type=int, default=0, help="the step of the spread files' first row (A's is 0)")
-    parser.add_argument("--factor", type=float, default=10.0, help="allowed multiple of the spread")
     parser.add_argument("--label", default="", help="printed before the result")
     parser.add_argument("--json", type=Path, help="append the per-output numbers as one JSON line")
     args = parser.parse_args()
@@ -126,26 +121,10 @@ def main() -> int:
         return 1
     d = differences(body_a, body_b, n, args.skip_a, args.skip_b, rows)
 
-    # the spread: A's own binary, its expm1 perturbed, over the rows compared here
-    spread = [0.0] * n
-    for path in args.spread:
-        names_p, body_p = read(path)
-        skip_p = args.skip_a - args.spread_start
-        if names_p != names or skip_p < 0 or len(body_p) // row < skip_p + rows:
-            print(f"{label}FAIL: {path} does not pair with {args.a}")
-            return 1
-        p = differences(body_a, body_p, n, args.skip_a, skip_p, rows)
-        spread = [max(s, w) for s, w in zip(spread, p.worst)]
-    if args.exact:
-        limits = [0.0] * n
-    else:
-        limits = [max(args.tolerance, args.factor * s) for s in spread]
-    failed = [i for i in range(n) if (d.differing[i] if args.exact else d.worst[i] > limits[i])]
+    failed = [i for i in range(n) if (d.differing[i] if args.exact else d.worst[i] > args.tolerance)]
     over_tolerance = [i for i in range(n) if d.worst[i] > args.tolerance]
     total = sum(d.differing)
-    rule = "bit for bit" if args.exact else (
-        f"limit max({args.tolerance:g}, {args.factor:g} x spread of {len(args.spread)} perturbed runs)" if args.spread
-        else f"limit {args.tolerance:g}")
+    rule = "bit for bit" if args.exact else f"limit {args.tolerance:g}"
     print(
         f"{label}{'FAIL' if failed else 'ok'}: {rows} steps x {n} outputs, {d.identical_steps} steps bit-identical, "
         f"{total} of {rows * n} values differ"
@@ -161,7 +140,6 @@ def main() -> int:
         print(
             f"    {names[i]:<20} max rel {d.worst[i]:.3e} at step {d.at[i]} ({a!r} vs {b!r}); {d.differing[i]} values "
             f"differ, {d.reported[i]} by more than {REPORTED:g}"
-            + (f"; spread {spread[i]:.2e}, limit {limits[i]:.2e}" if args.spread else "")
             + ("  FAIL" if i in failed else "")
         )
     if args.json:
@@ -176,7 +154,8 @@ def main() -> int:
                         "differing_values": total,
                         "max": dict(zip(names, d.worst)),
                         "differing": dict(zip(names, d.differing)),
-                        "spread": dict(zip(names, spread)) if args.spread else None,
+                        "exact": args.exact,
+                        "first_differing_step": d.first,
                         "over_tolerance": [names[i] for i in over_tolerance],
                         "failed": [names[i] for i in failed],
                     }
