@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The tables of target/platforms-test/summary.md (docs/platforms.md quotes them), from the JSON
 lines tests/platforms/run collects (compare.py --json, the harness's numbers, the state sizes,
-the final states).
+the final states, the fma measurement).
 
     summary.py RESULTS.jsonl
 """
@@ -93,7 +93,12 @@ def main() -> int:
                 f"FAIL: {r['differing_values']} values differ")
             print(f"| {r['label']} | {result} |")
 
-
+    for r in rows:
+        if r["label"] == "fma":
+            print()
+            print(f"The DLL's fma (the generic Bouc-Wen RLS path's, x86-64 without AVX2+FMA): "
+                  f"{'libmingwex' if r['mingwex_linked'] else 'NOT libmingwex'}'s; not correctly rounded in "
+                  f"{r['mingwex_wrong']} of {r['calls']} calls (glibc's: {r['glibc_wrong']}).")
     return 0
 
 
