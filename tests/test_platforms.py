@@ -211,3 +211,37 @@ def test_valgrind_runs_the_default_linux_build(tmp_path, identifier_model):
     assert "unhandled instruction" not in run.stderr and "Unrecognised instruction" not in run.stderr, run.stderr[-2000:]
     assert run.returncode == 0, run.stderr[-2000:]
     assert "checksum" in run.stdout
+
+
+def test_processors_without_avx2_give_the_same_bits(tmp_path):
+    """The banks' RLS is compiled twice and chosen at run time (AVX2, with FMA for the Bouc-Wen
+    bank, or the x86-64 baseline). Both must give the same bits: the fused multiply-adds are
+    exact in both (the instruction, or the libm crate's fma; not the C library's, which MinGW's
+    is not). Under qemu's user-mode emulation of a processor without AVX, AVX2 and FMA
+    (Nehalem) the default Linux build runs 4 s of experiment 1 from the same input file as the
+    native run, for every identifier model: every output of every step must be the same bytes."""
+    qemu = shutil.which("qemu-x86_64")
+    assert qemu, "qemu-x86_64 (Debian qemu-user): run scripts/setup"
+    so = ROOT / "target" / "release" / "libmrdamper_fmu.so"
+    assert so.is_file(), "no default build: python3 packaging/build_fmu.py"
+    fmucheck, probe = tmp_path / "fmucheck", tmp_path / "probe"
+    subprocess.run(["cc", "-O2", "-o", str(fmucheck), str(ROOT / "tests" / "platforms" / "fmucheck.c"), "-ldl", "-lm"], check=True)
+    # what the emulated processor reports: the dispatch (std's is_x86_feature_detected, CPUID)
+    # sees the same
+    (tmp_path / "probe.c").write_text(
+        '#include <stdio.h>\nint main(void) { __builtin_cpu_init(); printf("%d %d %d\\n", '
+        '__builtin_cpu_supports("avx"), __builtin_cpu_supports("avx2"), __builtin_cpu_supports("fma")); return 0; }\n')
+    subprocess.run(["cc", "-O2", "-o", str(probe), str(tmp_path / "probe.c")], check=True)
+    old_cpu = [qemu, "-cpu", "Nehalem"]
+    assert subprocess.run([*old_cpu, str(probe)], capture_output=True, text=True, check=True).stdout.split() == ["0", "0", "0"]
+    md = ROOT / "modelDescription" / "modelDescription.xml"
+    inputs = tmp_path / "in.txt"
+    subprocess.run([str(fmucheck), "inputs", str(inputs), "4", "0.001"], check=True)
+    for model in (1, 2, 3):
+        native, emulated = tmp_path / f"native{model}", tmp_path / f"nehalem{model}"
+        args = ["run", str(so), str(md), str(inputs)]
+        subprocess.run([str(fmucheck), *args, str(native), f"identifier_model={model}"], check=True)
+        subprocess.run([*old_cpu, str(fmucheck), *args, str(emulated), f"identifier_model={model}"], check=True, timeout=600)
+        a, b = native.read_bytes(), emulated.read_bytes()
+        assert len(a) > 4000 * 69 * 8
+        assert a == b, f"identifier_model={model}: the baseline x86-64 path gives other bits than the AVX2 one"

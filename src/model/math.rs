@@ -10,9 +10,10 @@
 //! a·b + c into a fused multiply-add, so the same arguments give the same bits on every target.
 //! Accuracy: below 1 ulp (musl's bounds), as glibc's.
 //!
-//! `sqrt`, `abs`, `copysign` and `mul_add` need no such care: IEEE 754 defines their results
-//! exactly (the dispatched RLS uses the FMA instruction; without it, `mul_add` is the C
-//! library's `fma`, exact in glibc and UCRT).
+//! `sqrt`, `abs` and `copysign` need no such care: IEEE 754 defines their results exactly, and
+//! the compiler emits them as instructions. So does a fused multiply-add, where the processor
+//! has one; the Bouc-Wen bank's least squares, the one user, takes the `libm` crate's `fma`
+//! where it has not (`rls::update_padded`), as the C library's is not always exact (MinGW-w64's).
 
 /// e^x.
 #[inline]

@@ -123,9 +123,12 @@ pub fn is_consistent<const N: usize>(covariance: &SMatrix<f64, N, N>) -> bool {
 /// term is r_i·r_j with r = q·√(f/d), q = P·u, and each element is one product and one fused
 /// multiply-add, fma(−r_i, r_j, P_ij·f), where [`update`] needs four operations. Still exactly
 /// symmetric: a fused multiply-add rounds the exact P_ij·f − r_i·r_j once, and r_i·r_j = r_j·r_i
-/// exactly. Every sum of products here is fused (`f64::mul_add`, exactly rounded by definition):
-/// the bits are the same on every target, the dispatched AVX2+FMA one (one instruction each)
-/// and the generic one (libm's `fma`, slower, for x86_64 processors from before 2013).
+/// exactly. Every sum of products here is fused and exactly rounded, so the bits are the same on
+/// every target: the FMA instruction where the code is compiled with it (the dispatched
+/// AVX2+FMA version; aarch64, where it is part of the base architecture), else the `libm`
+/// crate's software `fma` (slower; x86_64 processors from before 2013). Not `f64::mul_add` there:
+/// without the instruction it calls the C library's `fma`, and MinGW-w64's, which the Windows
+/// DLL links, is not correctly rounded.
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 pub fn update_padded<const N: usize, const R: usize>(
     theta: &mut SVector<f64, N>,
@@ -135,6 +138,16 @@ pub fn update_padded<const N: usize, const R: usize>(
     limits: Limits,
     information_max: f64,
 ) -> bool {
+    // a·b + c rounded once: the instruction where this version has it (decided at compile time)
+    let hardware_fma = cfg!(target_arch = "aarch64")
+        || multiversion::target::target_cfg_f!(target_feature = "fma");
+    let fused = |a: f64, b: f64, c: f64| {
+        if hardware_fma {
+            a.mul_add(b, c)
+        } else {
+            libm::fma(a, b, c)
+        }
+    };
     let lambda = limits.forgetting_factor;
     let p = columns;
     // On plain arrays: loops over nalgebra's iterators did not vectorize.
@@ -143,7 +156,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     let mut q = [0.0; R];
     for (column, &uj) in p.iter().zip(&u) {
         for (qi, &pij) in q.iter_mut().zip(column) {
-            *qi = pij.mul_add(uj, *qi);
+            *qi = fused(pij, uj, *qi);
         }
     }
     // uᵀ·q in four interleaved partial sums over whole vectors. The padding lanes of q are 0
@@ -152,7 +165,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     // 66 0F D6 encoding, which valgrind 3.19 — Debian 12's, the benchmarks' callgrind and the
     // sanitizers' memcheck — cannot decode; a non-finite u makes the sum NaN either way.)
     let padded_u: [f64; R] = std::array::from_fn(|i| u[i.min(N - 1)]);
-    let information = lane_sum(&padded_u, &q);
+    let information = lane_sum(&padded_u, &q, fused);
     if !(information >= 0.0 && information <= information_max * lambda) {
         return false;
     }
@@ -176,7 +189,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     let reduced: [f64; R] =
         std::array::from_fn(|i| diagonal[i] - q[i] * q[i] * inverse_denominator);
     let in_trace: [f64; R] = std::array::from_fn(|i| if i < N { 1.0 } else { 0.0 });
-    let trace = lane_sum(&reduced, &in_trace) / lambda;
+    let trace = lane_sum(&reduced, &in_trace, fused) / lambda;
     let factor = limits.factor(trace);
     let scale = (factor * inverse_denominator).sqrt();
     let r: [f64; R] = std::array::from_fn(|i| q[i] * scale);
@@ -185,7 +198,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     let mut ok = scale.is_finite() & trace.is_finite();
     for i in 0..R {
         // P_ii − q_i²/d before the cap and λ (dividing by λ ∈ (0, 1] keeps its sign)
-        let after = (-r[i]).mul_add(r[i], diagonal[i] * factor);
+        let after = fused(-r[i], r[i], diagonal[i] * factor);
         ok &= (reduced[i] > 0.0) & (after > 0.0) & (after <= f64::MAX) & next_theta[i].is_finite();
     }
     if !ok {
@@ -194,7 +207,7 @@ pub fn update_padded<const N: usize, const R: usize>(
     theta.as_mut_slice().copy_from_slice(&next_theta[..N]);
     for (column, &rj) in p.iter_mut().zip(&r) {
         for (pij, &ri) in column.iter_mut().zip(&r) {
-            *pij = (-ri).mul_add(rj, *pij * factor);
+            *pij = fused(-ri, rj, *pij * factor);
         }
     }
     true
@@ -203,11 +216,15 @@ pub fn update_padded<const N: usize, const R: usize>(
 /// Σ a_i·b_i over whole 4-wide vectors: four interleaved fused sums, then (s0 + s1) + (s2 + s3).
 /// One vector instruction per four terms where a single running sum is one per term.
 #[inline(always)]
-fn lane_sum<const R: usize>(a: &[f64; R], b: &[f64; R]) -> f64 {
+fn lane_sum<const R: usize>(
+    a: &[f64; R],
+    b: &[f64; R],
+    fused: impl Fn(f64, f64, f64) -> f64,
+) -> f64 {
     let mut lanes = [0.0; 4];
     for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
         for l in 0..4 {
-            lanes[l] = ca[l].mul_add(cb[l], lanes[l]);
+            lanes[l] = fused(ca[l], cb[l], lanes[l]);
         }
     }
     // the tail, if R is not a multiple of four (the Bouc-Wen bank's R = 24 has none)
@@ -215,6 +232,6 @@ fn lane_sum<const R: usize>(a: &[f64; R], b: &[f64; R]) -> f64 {
     let rest = a[tail..]
         .iter()
         .zip(&b[tail..])
-        .fold(0.0, |sum, (x, y)| x.mul_add(*y, sum));
+        .fold(0.0, |sum, (x, y)| fused(*x, *y, sum));
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest
 }
