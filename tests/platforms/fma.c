@@ -6,9 +6,9 @@
  * writes a, b, c and fma(a, b, c) for COUNT (default 20000) triples to OUT, one line each, the
  * doubles' bits in hex. Half of the triples have c close to -(a * b), where the product's low
  * bits decide the result. tests/platforms/run builds it with cc (glibc's fma) and with MinGW
- * (libmingwex's fma, which the Windows DLL links in) and counts the results that are not the
- * exact a * b + c correctly rounded: the FMU's generic Bouc-Wen RLS path, taken on x86-64
- * processors without AVX2 and FMA, computes every f64::mul_add with that function.
+ * (libmingwex's fma, linked in statically) and counts the results that are not the exact
+ * a * b + c correctly rounded. The MinGW build is also the control of the search for
+ * libmingwex's fma code, which must not be in the Windows DLL and must be in this program.
  */
 #include <math.h>
 #include <stdint.h>

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The tables of target/platforms-test/summary.md (docs/platforms.md quotes them), from the JSON
 lines tests/platforms/run collects (compare.py --json, the harness's numbers, the state sizes,
-the final states, the fma measurement).
+the final states, the search for MinGW's fma).
 
     summary.py RESULTS.jsonl
 """
@@ -96,9 +96,11 @@ def main() -> int:
     for r in rows:
         if r["label"] == "fma":
             print()
-            print(f"The DLL's fma (the generic Bouc-Wen RLS path's, x86-64 without AVX2+FMA): "
-                  f"{'libmingwex' if r['mingwex_linked'] else 'NOT libmingwex'}'s; not correctly rounded in "
-                  f"{r['mingwex_wrong']} of {r['calls']} calls (glibc's: {r['glibc_wrong']}).")
+            found = "found" if r.get("control_found") else "NOT found"
+            print(f"MinGW-w64's fma (libmingwex's, {r['code_bytes']} bytes of code): "
+                  f"{'IN the DLL' if r['mingwex_linked'] else 'not in the DLL'} "
+                  f"({found} in the control, tests/platforms/fma.c built with MinGW); "
+                  f"not correctly rounded in {r['mingwex_wrong']} of {r['calls']} calls (glibc's: {r['glibc_wrong']}).")
     return 0
 
 
