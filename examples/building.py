@@ -69,7 +69,13 @@ BW_ROBUST_NRMSE_TARGET = 0.15
 BW_SPEC_MEASURED = {"identifier_nrmse": 0.065, "identifier_nrmse_after_1s": 0.063, "rms_F_minus_F_desired_N": 76.0,
                     "a1": 4.95, "a1_bank": 5.84, "damper_force": 679.0, "damper_force_bank": 906.0,
                     "robustness_nrmse": {"El Centro ×0.5": 0.072, "El Centro ×2": 0.077, "Loma Prieta": 0.132},
-                    "robustness_nrmse_bank": {"El Centro ×0.5": 0.281, "El Centro ×2": 0.283, "Loma Prieta": 0.288}}
+                    "robustness_nrmse_bank": {"El Centro ×0.5": 0.281, "El Centro ×2": 0.283, "Loma Prieta": 0.288},
+                    # the recorded inputs and force of three cases replayed through that implementation
+                    # (open loop, whole record), and the §7 bank's NRMSE on the same runs
+                    "replay_nrmse": {"semi-active-bank": 0.085, "passive-off": 0.017, "passive-on": 0.022},
+                    "replay_nrmse_bank": {"semi-active-bank": (0.27, 0.29), "passive-off": 0.149, "passive-on": 0.025}}
+# The cases whose recorded motion and voltage the Bouc-Wen bank is replayed on (open loop)
+BW_REPLAY_CASES = ("semi-active-bank", "passive-off", "passive-on")
 # The robustness runs (semi-active-bank and semi-active-bw): El Centro at other amplitudes, and a
 # different record (WARM_PRIOR_RECORD, time-scaled as El Centro and scaled to its PGA).
 ROBUSTNESS_CASES = ("semi-active-bank", "semi-active-bw")
@@ -327,11 +333,11 @@ def smoothing_scan(gm, frame, dt, duration, fmu, v_max, progress, runs) -> list:
 
 
 def constant_voltage_identifiers(gm, frame, dt, duration, fmu, v_max, progress, runs) -> list:
-    """Both identifiers on their own at a constant voltage (the passive cases; the paper identifier's
-    runs are the passive cases themselves, reused from ``runs``)."""
+    """The three identifiers on their own at a constant voltage (the passive cases; the paper
+    identifier's runs are the passive cases themselves, reused from ``runs``)."""
     rows = []
     for case in ("passive-off", "passive-on"):
-        for im in (1, 2):
+        for im in (1, 2, 3):
             if im == 1 and case in runs:
                 r = runs[case]
             else:
@@ -339,7 +345,35 @@ def constant_voltage_identifiers(gm, frame, dt, duration, fmu, v_max, progress, 
                                    label=f"{case} identifier {im}", fmu_start_values={"identifier_model": im},
                                    **case_kwargs(case, frame, v_max))
             rows.append({"case": case, "identifier_model": im, "identifier_nrmse": identifier_nrmse(r),
+                         "identifier_nrmse_after_1s": identifier_nrmse(r, NRMSE_T_FROM),
                          "mean_voltage": float(np.mean(r["volts"]))})
+    return rows
+
+
+def bw_replay(dt, fmu, runs, constant_voltage: list | None) -> list:
+    """The Bouc-Wen bank (identifier_model = 3, θ̂(0) = 0) open loop on the recorded motion and
+    voltage of BW_REPLAY_CASES, fitting the same load cell (``identify_damper``: the plant gives the
+    run's force again), the whole record, with the §7 bank's NRMSE on the same run. The passive cases'
+    rows come from the constant-voltage runs (``constant_voltage``) where they have model 3: with a
+    constant voltage the loop does not depend on the identifier, so that run is this replay."""
+    by = {(row["case"], row["identifier_model"]): row for row in constant_voltage or []}
+    rows = []
+    for case in BW_REPLAY_CASES:
+        if case not in runs:
+            continue
+        r = runs[case]
+        if (case, 3) in by:
+            bw_nrmse, after = by[(case, 3)]["identifier_nrmse"], by[(case, 3)].get("identifier_nrmse_after_1s")
+            how = "the constant-voltage run"
+        else:
+            rep = b.identify_damper(r["x"], r["xdot"], r["volts"], dt=dt, fmu=fmu, label=f"{case} replay",
+                                    fmu_start_values={"identifier_model": 3})
+            if not np.array_equal(rep["F"], r["F"]):
+                raise RuntimeError(f"the replay of {case} does not give the run's force again")
+            bw_nrmse, after, how = identifier_nrmse(rep), identifier_nrmse(rep, NRMSE_T_FROM), "replayed"
+        bank = (by[(case, 2)]["identifier_nrmse"] if (case, 2) in by
+                else identifier_nrmse(r) if int(r["identifier_model"]) == 2 else None)
+        rows.append({"case": case, "bw_nrmse": bw_nrmse, "bw_nrmse_after_1s": after, "bank_nrmse": bank, "how": how})
     return rows
 
 
@@ -587,6 +621,24 @@ def bw_markdown(res: dict, pct, mm) -> list:
               "fallback on F_measured) that `mrdamper_fmu.building.steady_map_inverse` computes from the FMU's "
               "F_hat_v0, dF_hat_dv, d2F_hat_dv2 of the same point ("
               + ("yes" if bw.get("v_inverse_matches_reference") else "NO") + ").", ""]
+    replay = res.get("bw_replay")
+    if replay:
+        spec = lambda row: sm["replay_nrmse"].get(row["case"])  # noqa: E731
+        spec_bank = lambda row: sm["replay_nrmse_bank"].get(row["case"])  # noqa: E731
+        span = lambda v: ("–" if v is None else f"{100 * v[0]:g}-{100 * v[1]:g} %"  # noqa: E731
+                          if isinstance(v, tuple | list) else pct(v))
+        L += ["The same identifier open loop, on the recorded motion and voltage of other cases (θ̂(0) = 0, the "
+              "same load cell, the whole record: the voltage is the recorded one, so the identifier does not act "
+              "on the run), against what docs/model.md §8 reports for its independent implementation on the same "
+              "runs:", "",
+              "| recorded run | Bouc-Wen bank | docs/model.md §8 | observer bank (§7) | docs/model.md §8 |",
+              "|---|---|---|---|---|"]
+        for row in replay:
+            L.append(f"| {row['case']} | {pct(row['bw_nrmse'])} | {span(spec(row))} | {span(row['bank_nrmse'])} | "
+                     f"{span(spec_bank(row))} |")
+        L += ["", "In the open loop the two implementations agree to about a tenth of a point. The closed loop "
+              "(semi-active-bw above) differs from §8's report by more: there the identified model also chooses "
+              "the voltage, and the run follows from every choice.", ""]
     rob = res.get("robustness")
     if rob:
         L += ["Robustness (semi-active-bank and semi-active-bw, θ̂(0) = 0, the same controllers): El Centro at "
@@ -742,10 +794,12 @@ def markdown(res: dict) -> str:
         const = res.get("identifier_constant_voltage")
         if const:
             by = {(row["case"], row["identifier_model"]): row for row in const}
-            L += ["For reference, the two identifiers on their own at a constant voltage (the passive cases' runs, "
+            L += ["For reference, the identifiers on their own at a constant voltage (the passive cases' runs, "
                   "nothing adapts the voltage), online NRMSE: " + "; ".join(
                       f"{case} ({by[(case, 1)]['mean_voltage']:.2f} V): paper {pct(by[(case, 1)]['identifier_nrmse'])}, "
-                      f"bank {pct(by[(case, 2)]['identifier_nrmse'])}" for case in ("passive-off", "passive-on")
+                      f"bank {pct(by[(case, 2)]['identifier_nrmse'])}"
+                      + (f", Bouc-Wen bank {pct(by[(case, 3)]['identifier_nrmse'])}" if (case, 3) in by else "")
+                      for case in ("passive-off", "passive-on")
                       if (case, 1) in by and (case, 2) in by) + "."
                   + (" Even at a constant 0 V, where the exact inverse keeps the command most of the time, the bank "
                      f"stays above the {pct(BANK_NRMSE_TARGET)} target on this small-amplitude motion."
@@ -859,6 +913,8 @@ def main(argv=None) -> int:
             res["identifier_constant_voltage"] = constant_voltage_identifiers(
                 gm, frame, args.dt, args.duration, fmu, args.v_max, progress, runs)
         res["warm_start_study"] = warm_start_study(gm, frame, args.dt, args.duration, fmu, args.v_max, progress, runs)
+    if not args.no_scan and "semi-active-bw" in runs:
+        res["bw_replay"] = bw_replay(args.dt, fmu, runs, res.get("identifier_constant_voltage"))
     w = max(len(c) for c in runs)
     print(f"{'case':{w}s}  peak x1,x2,x3 [mm]        drift d1,d2,d3 [mm]      abs. accel a1,a2,a3 [m/s²]  F [N]")
     for case, p in res["cases"].items():
@@ -881,6 +937,9 @@ def main(argv=None) -> int:
     for key, v in res["bw_requirements"].items():
         extra = f" (worse by more than the margin: {v['worse_by_more_than_margin']})" if key == "bw_peaks_vs_bank" else ""
         print(f"semi-active-bw target {key}: {'met' if v['met'] else 'NOT met'}{extra}")
+    for row in res.get("bw_replay", []):
+        print(f"Bouc-Wen bank replayed on {row['case']} ({row['how']}): NRMSE {100 * row['bw_nrmse']:.2f} %"
+              + (f", the observer bank {100 * row['bank_nrmse']:.1f} %" if row["bank_nrmse"] is not None else ""))
     for row in res.get("identifier_constant_voltage", []):
         print(f"constant voltage {row['case']}, identifier_model {row['identifier_model']}: "
               f"NRMSE {100 * row['identifier_nrmse']:.1f} %")

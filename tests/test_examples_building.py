@@ -729,6 +729,42 @@ def test_committed_building_results_are_a_full_run():
     assert all(r["duration_s"] > 7.9 for r in res["robustness"]["rows"])  # whole records
 
 
+def test_committed_bw_replay_agrees_with_the_specification():
+    """docs/building.json's open-loop replays of recorded runs through the Bouc-Wen bank (and the
+    observer bank's NRMSE on the same runs) against what docs/model.md §8 reports for an
+    independent implementation of the same algorithm on the same runs: within 0.3 points (§8's
+    numbers carry one decimal) and 0.5 points for the observer bank's."""
+    res = json.loads((ROOT / "docs" / "building.json").read_text())
+    spec = {"semi-active-bank": (0.085, (0.27, 0.29)), "passive-off": (0.017, (0.149, 0.149)),
+            "passive-on": (0.022, (0.025, 0.025))}
+    rows = {r["case"]: r for r in res["bw_replay"]}
+    assert set(rows) == set(spec)
+    for case, (bw, (bank_lo, bank_hi)) in spec.items():
+        assert abs(rows[case]["bw_nrmse"] - bw) <= 0.003, (case, rows[case])
+        assert bank_lo - 0.005 <= rows[case]["bank_nrmse"] <= bank_hi + 0.005, (case, rows[case])
+
+
+def test_bw_replay_of_a_constant_voltage_run_is_that_run(quake, fmu_path):
+    """examples/building.py takes the passive cases' replays from their constant-voltage runs with
+    identifier_model = 3: at a constant voltage nothing in the loop depends on the identifier, so
+    the Bouc-Wen bank stepped in the building and the same bank replayed on the recorded motion
+    (identify_damper, a separate path of calls) see the same samples and give the same NRMSE."""
+    mod = _load_building()
+    frame = b.ShearFrame()
+    kw = b.case_kwargs("passive-on", frame)
+    kw["fmu_start_values"] = {**kw.get("fmu_start_values", {}), "identifier_model": 3}
+    run = b.run_building(quake, dt=2.5e-4, duration=1.0, frame=frame, fmu=fmu_path, progress=False, **kw)
+    const = [{"case": "passive-on", "identifier_model": 3, "identifier_nrmse": b.identifier_nrmse(run)}]
+    paper = b.run_building(quake, dt=2.5e-4, duration=1.0, frame=frame, fmu=fmu_path, progress=False,
+                           **b.case_kwargs("passive-on", frame))
+    replayed = mod.bw_replay(2.5e-4, fmu_path, {"passive-on": paper}, None)
+    assert replayed[0]["how"] == "replayed" and replayed[0]["bank_nrmse"] is None
+    assert replayed[0]["bw_nrmse"] == pytest.approx(const[0]["identifier_nrmse"], rel=1e-12)
+    assert 0.0 < replayed[0]["bw_nrmse"] < 0.2
+    taken = mod.bw_replay(2.5e-4, fmu_path, {"passive-on": paper}, const)
+    assert taken[0]["how"] == "the constant-voltage run" and taken[0]["bw_nrmse"] == const[0]["identifier_nrmse"]
+
+
 # -- docs/ is written only by the documented regeneration ---------------------------------------
 
 BUILDING_DOCS = ("building.json", "building.md", "building_peaks.png", "building_histories.png",
