@@ -91,21 +91,29 @@ fn report(what: &str, stats: &Stats, started: Instant) {
 }
 
 /// Every status class, both kinds of error and the FMU-state machinery must be exercised,
-/// else the run proves little. A failed computation (the error state) comes by chance in FMI
-/// 2.0 sequences, a few times in a thousand: it is required of runs of 1000 sequences or more
-/// (the default; `scripts/sanitize`'s valgrind stage runs 150, which have none).
+/// else the run proves little. What comes by chance a few times in a thousand sequences is
+/// required of runs of 1000 sequences or more (the default; `scripts/sanitize`'s valgrind stage
+/// runs 150): a failed computation (the error state), and steps of the two banks.
 fn assert_coverage(stats: &Stats) {
+    let large = stats.sequences >= 1000;
     assert!(stats.ok > 1000, "{stats:?}");
     assert!(stats.warning > 0, "{stats:?}");
     assert!(stats.discard > 0, "{stats:?}");
     assert!(stats.rejected > 1000, "{stats:?}");
-    assert!(stats.failed > 0 || stats.sequences < 1000, "{stats:?}");
+    assert!(stats.failed > 0 || !large, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
     // identifier_model = 2 (3) is one Integer value of a few among many calls: about 0.4 % of
-    // the steps run the bank (the Bouc-Wen bank)
-    assert!(stats.bank_steps_ok * 1000 > stats.steps_ok, "{stats:?}");
+    // the steps run the bank (the Bouc-Wen bank); 150 sequences gave 3 bank steps and none of
+    // the Bouc-Wen bank's
+    assert!(
+        stats.bank_steps_ok * 1000 > stats.steps_ok || !large,
+        "{stats:?}"
+    );
     // (3 is drawn as often as 2, but more of its runs end early in a refused parameter set)
-    assert!(stats.bw_steps_ok * 2000 > stats.steps_ok, "{stats:?}");
+    assert!(
+        stats.bw_steps_ok * 2000 > stats.steps_ok || !large,
+        "{stats:?}"
+    );
     assert!(stats.handles_issued > 100, "{stats:?}");
     assert!(stats.blobs_accepted > 10, "{stats:?}");
 }
@@ -116,14 +124,23 @@ fn assert_coverage(stats: &Stats) {
 fn assert_coverage_fmi3(stats: &Stats) {
     let n = stats.sequences;
     assert!(stats.ok > 1000, "{stats:?}");
-    assert!(stats.warning > 0, "{stats:?}");
+    // what comes by chance (a warning, the banks' steps): of runs of 300 sequences or more (the
+    // default 1000; scripts/sanitize's valgrind stage runs 50, which had no warning and no bank step)
+    let large = n >= 300;
+    assert!(stats.warning > 0 || !large, "{stats:?}");
     assert_eq!(stats.discard, 0, "{stats:?}");
     assert!(stats.rejected > 1000, "{stats:?}");
     assert!(stats.failed > n / 20, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
-    assert!(stats.bank_steps_ok * 1000 > stats.steps_ok, "{stats:?}");
+    assert!(
+        stats.bank_steps_ok * 1000 > stats.steps_ok || !large,
+        "{stats:?}"
+    );
     // (3 is drawn as often as 2, but more of its runs end early in a refused parameter set)
-    assert!(stats.bw_steps_ok * 2000 > stats.steps_ok, "{stats:?}");
+    assert!(
+        stats.bw_steps_ok * 2000 > stats.steps_ok || !large,
+        "{stats:?}"
+    );
     assert!(stats.handles_issued > 100, "{stats:?}");
     assert!(stats.blobs_accepted > 10, "{stats:?}");
     assert!(stats.unsupported > 3 * n, "{stats:?}");
