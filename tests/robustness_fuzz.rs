@@ -102,14 +102,19 @@ fn assert_coverage(stats: &Stats) {
     assert!(stats.rejected > 1000, "{stats:?}");
     assert!(stats.failed > 0 || !large, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
-    // identifier_model = 2 (3) is one Integer value of a few among many calls: about 0.4 % of
-    // the steps run the bank (the Bouc-Wen bank); 150 sequences gave 3 bank steps and none of
-    // the Bouc-Wen bank's
+    // 150 sequences gave 3 bank steps and none of the Bouc-Wen bank's
+    assert_common(stats, large);
+}
+
+/// What both versions' runs must have: the banks' steps (of a large run only: identifier_model
+/// = 2 or 3 is one Integer value of a few among many calls, about 0.4 % of the steps run the
+/// bank; 3 is drawn as often as 2, but more of its runs end early in a refused parameter set),
+/// FMU-state handles and accepted serialized states.
+fn assert_common(stats: &Stats, large: bool) {
     assert!(
         stats.bank_steps_ok * 1000 > stats.steps_ok || !large,
         "{stats:?}"
     );
-    // (3 is drawn as often as 2, but more of its runs end early in a refused parameter set)
     assert!(
         stats.bw_steps_ok * 2000 > stats.steps_ok || !large,
         "{stats:?}"
@@ -132,17 +137,7 @@ fn assert_coverage_fmi3(stats: &Stats) {
     assert!(stats.rejected > 1000, "{stats:?}");
     assert!(stats.failed > n / 20, "{stats:?}");
     assert!(stats.steps_ok > 1000, "{stats:?}");
-    assert!(
-        stats.bank_steps_ok * 1000 > stats.steps_ok || !large,
-        "{stats:?}"
-    );
-    // (3 is drawn as often as 2, but more of its runs end early in a refused parameter set)
-    assert!(
-        stats.bw_steps_ok * 2000 > stats.steps_ok || !large,
-        "{stats:?}"
-    );
-    assert!(stats.handles_issued > 100, "{stats:?}");
-    assert!(stats.blobs_accepted > 10, "{stats:?}");
+    assert_common(stats, large);
     assert!(stats.unsupported > 3 * n, "{stats:?}");
     assert!(stats.time_reads > n / 2, "{stats:?}");
     assert!(
