@@ -33,6 +33,52 @@ pub fn pow(x: f64, y: f64) -> f64 {
     libm::pow(x, y)
 }
 
+/// [`exp`] of the last `N` arguments asked for. The model asks for the same factors at every
+/// step (the voltage filters' e^(−η·τ) of a fixed step, the Bouc-Wen bank's selection weight),
+/// and `exp` was up to a tenth of a step. A cache of a pure function: the same bits as calling
+/// it, equal to any other cache, and not part of a run's state (not serialized).
+#[derive(Clone, Copy, Debug)]
+pub struct ExpMemo<const N: usize> {
+    /// The arguments' bits; at first all ones, a NaN, whose cached value (NaN) is right too.
+    arguments: [u64; N],
+    values: [f64; N],
+    /// The entry the next miss replaces.
+    next: usize,
+}
+
+impl<const N: usize> Default for ExpMemo<N> {
+    fn default() -> Self {
+        ExpMemo {
+            arguments: [u64::MAX; N],
+            values: [f64::NAN; N],
+            next: 0,
+        }
+    }
+}
+
+impl<const N: usize> PartialEq for ExpMemo<N> {
+    /// Always: a cache, not state.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl<const N: usize> ExpMemo<N> {
+    /// e^x.
+    #[inline]
+    pub fn exp(&mut self, x: f64) -> f64 {
+        let key = x.to_bits();
+        if let Some(i) = self.arguments.iter().position(|&a| a == key) {
+            return self.values[i];
+        }
+        let value = exp(x);
+        self.arguments[self.next] = key;
+        self.values[self.next] = value;
+        self.next = (self.next + 1) % N;
+        value
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,5 +105,38 @@ mod tests {
         assert_eq!(exp(-800.0), 0.0);
         assert!(exp(800.0).is_infinite());
         assert_eq!(pow(2.0, 0.5), std::f64::consts::SQRT_2);
+    }
+
+    #[test]
+    fn the_memo_gives_exp_and_keeps_the_last_arguments() {
+        let mut memo = ExpMemo::<2>::default();
+        for x in [
+            -0.19,
+            -0.2,
+            -0.19,
+            -0.2,
+            -0.3,
+            -0.19,
+            f64::NAN,
+            -0.0,
+            0.0,
+            -745.2,
+        ] {
+            let got = memo.exp(x);
+            assert!(got.to_bits() == exp(x).to_bits(), "{x}: {got:e}");
+        }
+        // the two latest arguments are kept, the older one was replaced
+        let mut memo = ExpMemo::<2>::default();
+        memo.exp(1.0);
+        memo.exp(2.0);
+        memo.exp(3.0);
+        assert_eq!(memo.arguments, [3.0_f64.to_bits(), 2.0_f64.to_bits()]);
+        assert_eq!(ExpMemo::<1>::default(), memo_of_one(5.0));
+    }
+
+    fn memo_of_one(x: f64) -> ExpMemo<1> {
+        let mut memo = ExpMemo::default();
+        memo.exp(x);
+        memo
     }
 }

@@ -143,7 +143,7 @@ impl VoltageRamp {
         let decay = |u: f64, dt: f64| u * math::exp(-eta * dt);
         if self.slope == 0.0 {
             let v = self.v0.max(0.0);
-            return v + (u0 - v) * memo.decay(eta, tau);
+            return v + (u0 - v) * memo.exp(-eta * tau);
         }
         // τc: where the unclipped ramp crosses 0.
         let crossing = -self.v0 / self.slope;
@@ -176,50 +176,6 @@ impl VoltageRamp {
     }
 }
 
-/// e^(−η·τ) of the last two (η, τ) asked for. A master with a fixed communication step asks
-/// for the same factor at every step (one segment of h, or two around a sample), and `exp` was
-/// a tenth of a paper-identifier step. A cache of a pure function: the same bits as computing
-/// it, and not part of a run's state.
-#[derive(Clone, Copy, Debug)]
-pub struct DecayMemo {
-    /// (η, τ) as bits; NaN bits at first, which no valid η has.
-    keys: [[u64; 2]; 2],
-    values: [f64; 2],
-    /// The entry the next miss replaces.
-    next: usize,
-}
-
-impl Default for DecayMemo {
-    fn default() -> Self {
-        DecayMemo {
-            keys: [[u64::MAX; 2]; 2],
-            values: [0.0; 2],
-            next: 0,
-        }
-    }
-}
-
-impl PartialEq for DecayMemo {
-    /// Always: a cache, not state.
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl DecayMemo {
-    /// e^(−η·τ).
-    #[inline]
-    pub fn decay(&mut self, eta: f64, tau: f64) -> f64 {
-        let key = [eta.to_bits(), tau.to_bits()];
-        for (k, &value) in self.keys.iter().zip(&self.values) {
-            if *k == key {
-                return value;
-            }
-        }
-        let value = math::exp(-eta * tau);
-        self.keys[self.next] = key;
-        self.values[self.next] = value;
-        self.next ^= 1;
-        value
-    }
-}
+/// e^(−η·τ) of the last two η·τ asked for: a master with a fixed communication step asks for the
+/// same factor at every step (one segment of h, or two around a sample).
+pub type DecayMemo = math::ExpMemo<2>;

@@ -279,46 +279,9 @@ pub struct BwIdentifier {
     pub skipped_samples: u64,
     /// Samples that left every θ̂ and P untouched because of the dead zone.
     pub dead_zone_samples: u64,
-    /// exp(−Ts/τ) and exp(−η̂·Ts) of the latest sample (not state: see [`ExpMemo`]).
+    /// exp(−Ts/τ) and exp(−η̂·Ts) of the latest sample (not state: see [`math::ExpMemo`]).
     #[serde(skip)]
-    memo: [ExpMemo; 2],
-}
-
-/// exp(x) of the latest x. The selection's weight exp(−Ts/τ) and the voltage filter's
-/// exp(−η̂·Ts) are the same at every sample unless a tunable parameter changes, and the two
-/// `exp` calls were about 1 % of a sample. A cache of a pure function: the same bits as
-/// computing it, equal to any other, not serialized.
-#[derive(Clone, Copy, Debug)]
-struct ExpMemo {
-    argument: u64,
-    value: f64,
-}
-
-impl Default for ExpMemo {
-    /// NaN bits, which no argument here has (its factors are validated finite).
-    fn default() -> Self {
-        ExpMemo {
-            argument: u64::MAX,
-            value: f64::NAN,
-        }
-    }
-}
-
-impl PartialEq for ExpMemo {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl ExpMemo {
-    #[inline]
-    fn exp(&mut self, x: f64) -> f64 {
-        if x.to_bits() != self.argument {
-            self.argument = x.to_bits();
-            self.value = math::exp(x);
-        }
-        self.value
-    }
+    memo: [math::ExpMemo<1>; 2],
 }
 
 /// The exact step of ẇ = r·d·(1 − w²) if w·d > 0, ẇ = r·d otherwise (Bouc-Wen with n = 2,

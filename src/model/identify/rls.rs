@@ -213,25 +213,26 @@ pub fn update_padded<const N: usize, const R: usize>(
     true
 }
 
-/// Σ a_i·b_i over whole 4-wide vectors: four interleaved fused sums, then (s0 + s1) + (s2 + s3).
-/// One vector instruction per four terms where a single running sum is one per term.
+/// Σ a_i·b_i over whole 4-wide vectors (R, the padded length, is a multiple of four): four
+/// interleaved fused sums, then (s0 + s1) + (s2 + s3). One vector instruction per four terms
+/// where a single running sum is one per term.
 #[inline(always)]
 fn lane_sum<const R: usize>(
     a: &[f64; R],
     b: &[f64; R],
     fused: impl Fn(f64, f64, f64) -> f64,
 ) -> f64 {
+    const {
+        assert!(
+            R % 4 == 0,
+            "pad the covariance's columns to whole 4-wide vectors"
+        )
+    };
     let mut lanes = [0.0; 4];
     for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
         for l in 0..4 {
             lanes[l] = fused(ca[l], cb[l], lanes[l]);
         }
     }
-    // the tail, if R is not a multiple of four (the Bouc-Wen bank's R = 24 has none)
-    let tail = R - R % 4;
-    let rest = a[tail..]
-        .iter()
-        .zip(&b[tail..])
-        .fold(0.0, |sum, (x, y)| fused(*x, *y, sum));
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
