@@ -14,6 +14,7 @@ inputs for t_0 set during initialization.
 from __future__ import annotations
 
 import csv
+import importlib.util
 import itertools
 from ctypes import byref, c_size_t
 from dataclasses import dataclass, field
@@ -132,6 +133,17 @@ class Table:
 
     def head(self, rows: int) -> "Table":
         return Table(list(self.header), self.data[:rows].copy(), None)
+
+
+def load_script(relative: str):
+    """The module of a file of this repository that is not part of an importable package
+    (examples/*.py, packaging/build_fmu.py), executed afresh at each call: tests patch its
+    globals, and one test's patches must not reach another's."""
+    path = ROOT / relative
+    spec = importlib.util.spec_from_file_location(f"script_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def read_csv(path: Path | str) -> Table:

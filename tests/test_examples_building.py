@@ -3,7 +3,6 @@ the FMU, on a few seconds of the (1/5 time-scaled) El Centro record."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import subprocess
@@ -12,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_harness import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 try:
@@ -197,9 +197,7 @@ def test_coupled_run_equals_the_plain_sequence_of_calls(quake, fmu_path, case):
 @pytest.fixture(scope="module")
 def building_run(fmu_path, tmp_path_factory):
     out = tmp_path_factory.mktemp("building")
-    spec = importlib.util.spec_from_file_location("example_building", ROOT / "examples" / "building.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("examples/building.py")
     rc = mod.main(["--fmu", str(fmu_path), "--duration", str(DURATION), "--out-dir", str(out), "--quiet"])
     return rc, out, json.loads((out / "building.json").read_text())
 
@@ -442,9 +440,7 @@ def test_semi_active_bw_identity_and_identifier(bw_run, fmu_path):
         np.testing.assert_allclose(s[key][ok], r[key][ok], rtol=1e-12, atol=1e-9 * np.max(np.abs(r[key])), err_msg=key)
     np.testing.assert_array_equal(s["stiffness"], r["stiffness_hat"])
     np.testing.assert_array_equal(s["force_offset"], r["force_offset"])
-    spec = importlib.util.spec_from_file_location("building_example_t", ROOT / "examples" / "building.py")
-    ex = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ex)
+    ex = load_script("examples/building.py")
     assert b.identifier_nrmse(r) <= ex.BW_NRMSE_TARGET
 
 
@@ -687,9 +683,7 @@ def test_stored_numbers_are_rounded(building_run):
 def test_outputs_are_byte_stable(building_run, fmu_path, tmp_path):
     """A second run of the example (same arguments) writes identical bytes."""
     _, out, _ = building_run
-    spec = importlib.util.spec_from_file_location("example_building2", ROOT / "examples" / "building.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("examples/building.py")
     again = tmp_path / "again"
     mod.main(["--fmu", str(fmu_path), "--duration", str(DURATION), "--out-dir", str(again), "--quiet",
               "--no-checks", "--no-scan", "--no-robustness"])
@@ -772,10 +766,7 @@ BUILDING_DOCS = ("building.json", "building.md", "building_peaks.png", "building
 
 
 def _load_building():
-    spec = importlib.util.spec_from_file_location("example_building_out", ROOT / "examples" / "building.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("examples/building.py")
 
 
 def _fake_repository(mod, tmp_path, monkeypatch) -> Path:

@@ -8,7 +8,6 @@ run to run."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import re
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_harness import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 try:
@@ -37,10 +37,7 @@ COMMON_FIGURES = ("paper_recovered.png", "paper_broadband.png", "paper_overview.
 
 
 def _load_example(name: str):
-    spec = importlib.util.spec_from_file_location(f"example_{name}", ROOT / "examples" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(f"examples/{name}.py")
 
 
 @pytest.fixture(scope="module")

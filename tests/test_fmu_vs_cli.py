@@ -370,13 +370,9 @@ def test_measured_source_fed_the_plant_force_reproduces_the_plant_source(cli, da
 def test_example_driver_reproduces_cli_exp1(cli, fmu_path):
     """examples/run_paper_exp1.py (run by scripts/paper) computes experiment 1's inputs itself:
     they must be the CLI's, its final theta the CLI's, its NRMSE the CLI's."""
-    import importlib.util
+    from fmu_harness import load_script
 
-    from fmu_harness import ROOT
-
-    spec = importlib.util.spec_from_file_location("run_paper_exp1", ROOT / "examples" / "run_paper_exp1.py")
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
+    example = load_script("examples/run_paper_exp1.py")
     assert example.PRESETS == PRESETS
 
     table = cli.exp1("alvarez2002")

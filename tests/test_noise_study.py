@@ -10,24 +10,16 @@ prediction gives. The noise itself is checked on synthetic data.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import numpy as np
 import pytest
-from fmu_harness import ROOT
+from fmu_harness import ROOT, load_script
 
 PCT = 0.01
 
 
-def _load():
-    spec = importlib.util.spec_from_file_location("example_noise_study", ROOT / "examples" / "noise_study.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-ns = _load()
+ns = load_script("examples/noise_study.py")
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,6 @@ and run in scripts/release.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
 import shutil
@@ -18,19 +17,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from fmu_harness import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 PLATFORMS = ROOT / "tests" / "platforms"
 
 
-def _load_build_fmu():
-    spec = importlib.util.spec_from_file_location("build_fmu", ROOT / "packaging" / "build_fmu.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-build_fmu = _load_build_fmu()
+build_fmu = load_script("packaging/build_fmu.py")
 
 
 def test_export_list_is_names_rs():

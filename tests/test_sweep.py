@@ -5,7 +5,6 @@ seconds of the records."""
 from __future__ import annotations
 
 import ast
-import importlib.util
 import os
 import shutil
 import signal
@@ -20,6 +19,7 @@ import dask.distributed  # noqa: F401 (the sweep's dependencies: a missing one f
 import numpy as np
 import pyarrow  # noqa: F401
 import pytest
+from fmu_harness import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 try:
@@ -261,9 +261,7 @@ def test_cases_have_one_definition():
 
     from mrdamper_fmu import building as b
 
-    spec = importlib.util.spec_from_file_location("building_example", ROOT / "examples" / "building.py")
-    ex = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ex)
+    ex = load_script("examples/building.py")
     for name in ("CASES", "INVERSE_CASES", "V_INVERSE_CASES", "LQR", "SMOOTHING", "case_kwargs"):
         assert getattr(ex, name) is getattr(b, name), name
         assert getattr(sw, name) is getattr(b, name), name
