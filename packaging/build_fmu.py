@@ -338,12 +338,19 @@ def imported_names(platform: str, path: Path) -> list[str]:
 # The C library's functions whose results are not defined to the bit (every libm rounds them its
 # own way: MinGW's expm1 is one ulp off glibc's in 5-13 % of the FMU's calls). The model takes
 # them from Rust (src/model/math.rs), so that every platform gives the same bits; an import of
-# one of them would undo that. (sqrt, fma, floor, ceil, trunc, fabs, fmod are exact: allowed.)
+# one of them would undo that. The functions of EXACT_MATH are defined to the bit: allowed.
 PLATFORM_DEPENDENT_MATH = {
     f"{name}{suffix}"
     for name in ("exp", "exp2", "exp10", "expm1", "log", "log2", "log10", "log1p", "pow", "cbrt", "hypot",
                  "sin", "cos", "tan", "sincos", "asin", "acos", "atan", "atan2",
                  "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "erf", "erfc", "lgamma", "tgamma")
+    for suffix in ("", "f", "l")
+}
+# The C library's math functions whose results IEEE 754 defines exactly (the same on every platform).
+EXACT_MATH = {
+    f"{name}{suffix}"
+    for name in ("sqrt", "fma", "floor", "ceil", "trunc", "round", "rint", "nearbyint", "fabs", "fmod",
+                 "copysign", "ldexp", "frexp", "scalbn", "modf", "fmin", "fmax")
     for suffix in ("", "f", "l")
 }
 

@@ -93,7 +93,8 @@ def test_check_binary_on_the_default_linux_build(tmp_path):
     imports = build_fmu.imported_names("linux64", so)
     assert "malloc" in imports and not set(imports) & build_fmu.PLATFORM_DEPENDENT_MATH
     assert {"exp", "expm1", "pow", "sinf"} <= build_fmu.PLATFORM_DEPENDENT_MATH
-    assert not {"sqrt", "fma", "floor", "ceil", "fabs"} & build_fmu.PLATFORM_DEPENDENT_MATH
+    assert {"sqrt", "fma", "floor", "ceil", "fabs"} <= build_fmu.EXACT_MATH
+    assert not build_fmu.EXACT_MATH & build_fmu.PLATFORM_DEPENDENT_MATH
     # a binary that takes expm1 and exp from the C library is reported
     src = tmp_path / "uses_libm.c"
     src.write_text("#include <math.h>\ndouble f(double x) { return expm1(x) + exp(-x); }\n")
