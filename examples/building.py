@@ -342,7 +342,7 @@ def constant_voltage_identifiers(gm, frame, dt, duration, fmu, v_max, progress, 
                 r = runs[case]
             else:
                 r = b.run_building(gm, dt=dt, duration=duration, frame=frame, fmu=fmu, progress=progress,
-                                   label=f"{case} identifier {im}", fmu_start_values={"identifier_model": im},
+                                   label=f"{case} identifier {im}", fmu_start_values=b.identifier_start_values(im),
                                    **case_kwargs(case, frame, v_max))
             rows.append({"case": case, "identifier_model": im, "identifier_nrmse": identifier_nrmse(r),
                          "identifier_nrmse_after_1s": identifier_nrmse(r, NRMSE_T_FROM),
@@ -367,7 +367,7 @@ def bw_replay(dt, fmu, runs, constant_voltage: list | None) -> list:
             how = "the constant-voltage run"
         else:
             rep = b.identify_damper(r["x"], r["xdot"], r["volts"], dt=dt, fmu=fmu, label=f"{case} replay",
-                                    fmu_start_values={"identifier_model": 3})
+                                    fmu_start_values=b.identifier_start_values(3))
             if not np.array_equal(rep["F"], r["F"]):
                 raise RuntimeError(f"the replay of {case} does not give the run's force again")
             bw_nrmse, after, how = identifier_nrmse(rep), identifier_nrmse(rep, NRMSE_T_FROM), "replayed"
@@ -375,6 +375,58 @@ def bw_replay(dt, fmu, runs, constant_voltage: list | None) -> list:
                 else identifier_nrmse(r) if int(r["identifier_model"]) == 2 else None)
         rows.append({"case": case, "bw_nrmse": bw_nrmse, "bw_nrmse_after_1s": after, "bank_nrmse": bank, "how": how})
     return rows
+
+
+def dead_zone_samples(r, start_values: dict) -> int:
+    """The control samples of a Bouc-Wen bank run that docs/model.md §8's dead zone skips at the
+    FMU's default excitation_min (``start_values``: the FMU's defaults), whatever the run set:
+    F_ref²·P0·Σ u_i² over the three ẋ·Q terms, u = (ẋ/ẋ_ref)·(1, û, û²), below excitation_min. A
+    sample's û is the u_hat read at its point, before its step (the û the next sample uses); the
+    last point has no step."""
+    t = np.asarray(r["time"])
+    if "control_instant" in r:
+        k = np.nonzero(r["control_instant"])[0]
+    else:  # identify_damper's run: the samples are the points on the 1 ms grid
+        ts = start_values["sample_period"]
+        k = np.nonzero(np.abs(t / ts - np.round(t / ts)) < 1e-6)[0]
+    k = k[k + 1 < len(t)]
+    xdot, u_hat = np.asarray(r["xdot"])[k], np.asarray(r["u_hat"])[k]
+    motion = (xdot / 0.2) ** 2 * (1.0 + u_hat ** 2 + u_hat ** 4)
+    excitation = 1000.0 ** 2 * start_values["bw_P0"] * motion  # F_ref = 1000 N, ẋ_ref = 0.2 m/s (§8)
+    return int(np.sum(excitation < start_values["excitation_min"]))
+
+
+def dead_zone_study(gm, frame, dt, duration, fmu, v_max, progress, runs, robustness: dict | None) -> dict:
+    """semi-active-bw with the FMU's default dead zone (excitation_min at its start value) instead of
+    this building's setting (b.IDENTIFIER_SETTINGS[3]) on the records of the robustness study, and
+    the semi-active-bank replay with it; the building's own runs (``runs``, ``robustness``) are the
+    comparison rows. Each row counts the control samples the default dead zone skips."""
+    defaults = mr.default_start_values(fmu)
+    default = {"excitation_min": defaults["excitation_min"]}
+    records = [("El Centro (the cases above)", gm)]
+    records += [(f"El Centro ×{a:g}", gm.amplitude_scaled(a)) for a in ROBUSTNESS_AMPLITUDES]
+    records.append(("Loma Prieta", prior_quake(gm)))
+    own = {row["variant"]: row for row in (robustness or {}).get("rows", []) if row["case"] == "semi-active-bw"}
+    rows = []
+    for variant, g in records:
+        r = b.run_building(g, dt=dt, duration=duration, frame=frame, fmu=fmu, progress=progress,
+                           label=f"semi-active-bw {variant}, default dead zone",
+                           **case_kwargs("semi-active-bw", frame, v_max, fmu_start_values=default))
+        row = _study_row(variant, "semi-active-bw", r)
+        row.update(excitation_min=default["excitation_min"], dead_zone_samples=dead_zone_samples(r, defaults),
+                   control_samples=int(np.sum(r["control_instant"])))
+        rows.append(row)
+        if variant in own or (variant.startswith("El Centro (") and "semi-active-bw" in runs):
+            ref = own.get(variant) or _study_row(variant, "semi-active-bw", runs["semi-active-bw"])
+            rows.append({**ref, "excitation_min": b.IDENTIFIER_SETTINGS[3]["excitation_min"]})
+    replay = None
+    if "semi-active-bank" in runs:
+        r = runs["semi-active-bank"]
+        rep = b.identify_damper(r["x"], r["xdot"], r["volts"], dt=dt, fmu=fmu, label="semi-active-bank replay, dead zone",
+                                fmu_start_values=b.identifier_start_values(3, default))
+        replay = {"case": "semi-active-bank", "excitation_min": default["excitation_min"],
+                  "bw_nrmse": identifier_nrmse(rep), "dead_zone_samples": dead_zone_samples(rep, defaults)}
+    return {"default_excitation_min": default["excitation_min"], "rows": rows, "replay": replay}
 
 
 def _study_row(variant, case, r) -> dict:
@@ -413,7 +465,7 @@ def warm_start_study(gm, frame, dt, duration, fmu, v_max, progress, runs) -> dic
             "prior_record": prior.title, "prior_file": WARM_PRIOR_RECORD[1], "prior_pga_g": prior.pga / 9.80665,
             "prior_duration_s": prior.duration, "identification_nrmse": {}}
     for case, im in INVERSE_CASES.items():
-        ident = b.identify_damper(x, xd, v, dt=dt, fmu=fmu, fmu_start_values={"identifier_model": im},
+        ident = b.identify_damper(x, xd, v, dt=dt, fmu=fmu, fmu_start_values=b.identifier_start_values(im),
                                   label=f"broadband identification {im}")
         sources[("broadband", case)] = b.warm_start_values(ident)
         pre = b.run_building(prior, dt=dt, frame=frame, fmu=fmu, progress=progress, label=f"{case} prior quake",
@@ -564,6 +616,93 @@ def warm_start_markdown(ws: dict, pct, mm) -> list:
 TIME_SCALE_DOC = b.TIME_SCALE
 
 
+def bw_spec_agreement(res: dict) -> list:
+    """Each number docs/model.md §8 prints for this building (BW_SPEC_MEASURED) against this run's,
+    rounded as §8 prints it, and its "every other peak within 1.5 %"."""
+    sm, cases = BW_SPEC_MEASURED, res["cases"]
+    if not all(c in cases for c in ("semi-active-bank", "semi-active-bw")):
+        return []
+    bw, bank = cases["semi-active-bw"], cases["semi-active-bank"]
+    rows = [("online NRMSE", bw["identifier_nrmse"], sm["identifier_nrmse"], 100, 1),
+            ("online NRMSE after 1 s", bw.get("identifier_nrmse_after_1s"), sm["identifier_nrmse_after_1s"], 100, 1),
+            ("RMS(F − f_d) [N]", bw["rms_F_minus_F_desired_N"], sm["rms_F_minus_F_desired_N"], 1, 0),
+            ("a1 [m/s²]", bw["acceleration"][0], sm["a1"], 1, 2),
+            ("peak damper force [N]", bw["damper_force"], sm["damper_force"], 1, 0)]
+    rob = {r["variant"]: r for r in res.get("robustness", {}).get("rows", []) if r["case"] == "semi-active-bw"}
+    rows += [(f"NRMSE {k}", rob[k]["identifier_nrmse"] if k in rob else None, v, 100, 1)
+             for k, v in sm["robustness_nrmse"].items()]
+    rep = {r["case"]: r for r in res.get("bw_replay", [])}
+    rows += [(f"replay {k}", rep[k]["bw_nrmse"] if k in rep else None, v, 100, 1) for k, v in sm["replay_nrmse"].items()]
+    out = [{"quantity": q, "value": val, "spec": ref, "printed": None if val is None else round(scale * val, digits),
+            "agrees": val is not None and round(scale * val, digits) == round(scale * ref, digits)}
+           for q, val, ref, scale, digits in rows]
+    others = {n: x / y - 1.0 for n, x, y in zip(PEAK_NAMES, _peak_vector(bw), _peak_vector(bank))
+              if n not in ("acceleration[1]", "damper_force") and y}
+    worst = max(others, key=others.get)  # the most worse than semi-active-bank's
+    out.append({"quantity": "no other peak worse than semi-active-bank's by more than 1.5 %", "value": others[worst],
+                "spec": 0.015, "printed": f"{worst} {100 * others[worst]:+.1f} %",
+                "agrees": others[worst] <= 0.015})
+    return out
+
+
+def dead_zone_markdown(res: dict, pct) -> list:
+    """The Bouc-Wen bank with and without its dead zone in this building (``dead_zone_study``)."""
+    dz = res.get("bw_dead_zone")
+    if not dz:
+        return []
+    setting = b.IDENTIFIER_SETTINGS[3]["excitation_min"]
+    sm = BW_SPEC_MEASURED
+    bank = res["cases"].get("semi-active-bank", {})
+    spec = {"El Centro (the cases above)": sm["identifier_nrmse"], **sm["robustness_nrmse"]}
+    L = [f"Why the Bouc-Wen bank runs here without its dead zone (excitation_min = {setting:g}; the FMU's default "
+         f"is {dz['default_excitation_min']:g}). docs/model.md §8's dead zone skips every model's update while "
+         "its three ẋ·Q terms are small (at the default, |ẋ| < 2e-5 m/s at û = 0), whatever the observer terms carry. "
+         "The damper in this building never rests, so the samples it skips are the velocity reversals, where the "
+         "hysteretic force turns. semi-active-bw on the same records with the default:", "",
+         "| record | excitation_min | control samples in the default's dead zone | online NRMSE | after 1 s | "
+         "docs/model.md §8 | RMS(F − f_d) [N] | a1 / a2 / a3 [m/s²] | a2 vs semi-active-bank | peak damper force [N] |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in dz["rows"]:
+        a2 = (f"{100 * (row['acceleration'][1] / bank['acceleration'][1] - 1):+.1f} %"
+              if row["variant"].startswith("El Centro (") and bank else "–")
+        count = (f"{row['dead_zone_samples']} of {row['control_samples']}" if "dead_zone_samples" in row else "–")
+        L.append(f"| {row['variant']} | {row['excitation_min']:g} | {count} | {pct(row['identifier_nrmse'])} | "
+                 + (pct(row["identifier_nrmse_after_1s"]) if "identifier_nrmse_after_1s" in row else "–")
+                 + f" | {pct(spec[row['variant']]) if row['variant'] in spec else '–'} | "
+                 f"{row['rms_F_minus_F_desired_N']:.1f} | " + " / ".join(f"{a:.2f}" for a in row["acceleration"])
+                 + f" | {a2} | {row['damper_force']:.1f} |")
+    rp = dz.get("replay")
+    if rp:
+        L += ["", f"The semi-active-bank replay with the default dead zone: {pct(rp['bw_nrmse'])} "
+              f"({rp['dead_zone_samples']} samples skipped; without it the table above, docs/model.md §8: "
+              f"{pct(sm['replay_nrmse']['semi-active-bank'])})."]
+    agreement = res.get("bw_spec_agreement") or []
+    if agreement:
+        same = [a for a in agreement if a["agrees"]]
+        differ = [a for a in agreement if not a["agrees"]]
+        L += ["", f"Without the dead zone, the numbers docs/model.md §8 prints for its independent implementation in "
+              f"this building against this run's, rounded as §8 prints them: {len(same)} of {len(agreement)} agree "
+              "(" + ", ".join(a["quantity"] for a in same) + ")"
+              + ("." if not differ else "; not: " + ", ".join(
+                  f"{a['quantity']} ({a['printed']})" for a in differ) + ".")
+              + " With the default dead zone none of the NRMSEs agrees (the table above, and the replay). "
+              "§8's implementation evidently ran without one."]
+    by = {}
+    for row in dz["rows"]:
+        by.setdefault(row["variant"], {})["off" if row["excitation_min"] == setting else "on"] = row["identifier_nrmse"]
+    better = [v for v, r in by.items() if len(r) == 2 and r["off"] < r["on"]]
+    worse = [v for v, r in by.items() if len(r) == 2 and r["off"] >= r["on"]]
+    fmt = lambda v: f"{v} {pct(by[v]['off'])} instead of {pct(by[v]['on'])}"  # noqa: E731
+    L += ["", f"Without the dead zone semi-active-bw fits {len(better)} of these {len(by)} records better ("
+          + ", ".join(fmt(v) for v in better) + ")"
+          + (("; " + ", ".join(fmt(v) for v in worse) + " is the exception") if worse else "")
+          + ". The laboratory experiments do not notice the setting (their strokes are centimetres: experiment 1 "
+          "and broadband give the NRMSEs of docs/results.md with either). The dead zone is for a damper that stops "
+          "(no update while nothing moves); in a structure, where the damper keeps moving through small strokes, "
+          "excitation_min = 0 with identifier_model = 3 is the setting to try first.", ""]
+    return L
+
+
 def bw_markdown(res: dict, pct, mm) -> list:
     """semi-active-bw's targets, its comparison with semi-active-bank and docs/model.md §8, and the
     robustness table."""
@@ -636,9 +775,8 @@ def bw_markdown(res: dict, pct, mm) -> list:
         for row in replay:
             L.append(f"| {row['case']} | {pct(row['bw_nrmse'])} | {span(spec(row))} | {span(row['bank_nrmse'])} | "
                      f"{span(spec_bank(row))} |")
-        L += ["", "In the open loop the two implementations agree to about a tenth of a point. The closed loop "
-              "(semi-active-bw above) differs from §8's report by more: there the identified model also chooses "
-              "the voltage, and the run follows from every choice.", ""]
+        L += [""]
+    L += dead_zone_markdown(res, pct)
     rob = res.get("robustness")
     if rob:
         L += ["Robustness (semi-active-bank and semi-active-bw, θ̂(0) = 0, the same controllers): El Centro at "
@@ -684,7 +822,9 @@ def markdown(res: dict) -> str:
          f"(dt {g['dt_s']:g} s), {res['duration_s']:.3f} s simulated.",
          f"* Coupling: explicit, step dt = {res['dt_s']:g} s; the force applied at t_k+1 is the FMU's after "
          "fmi2DoStep(t_k, dt) with the damper velocity of t_k (one-step lag in velocity). Controller sampled every "
-         f"{res['control_period_s']:g} s; identifier fed the load-cell force F − F(rest) (F_measured), θ̂(0) = 0.",
+         f"{res['control_period_s']:g} s; identifier fed the load-cell force F − F(rest) (F_measured), θ̂(0) = 0; "
+         f"the Bouc-Wen bank (identifier_model = 3) with excitation_min = {b.IDENTIFIER_SETTINGS[3]['excitation_min']:g} "
+         "(no dead zone, below), the other identifiers at the FMU's defaults.",
          "", "## Peak responses", "",
          "| case | x1 [mm] | x2 [mm] | x3 [mm] | d1 [mm] | d2 [mm] | d3 [mm] | a1 [m/s²] | a2 [m/s²] | a3 [m/s²] | peak damper force [N] | mean v [V] |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -915,6 +1055,9 @@ def main(argv=None) -> int:
         res["warm_start_study"] = warm_start_study(gm, frame, args.dt, args.duration, fmu, args.v_max, progress, runs)
     if not args.no_scan and "semi-active-bw" in runs:
         res["bw_replay"] = bw_replay(args.dt, fmu, runs, res.get("identifier_constant_voltage"))
+        res["bw_dead_zone"] = dead_zone_study(gm, frame, args.dt, args.duration, fmu, args.v_max, progress, runs,
+                                              res.get("robustness"))
+    res["bw_spec_agreement"] = bw_spec_agreement(res)
     w = max(len(c) for c in runs)
     print(f"{'case':{w}s}  peak x1,x2,x3 [mm]        drift d1,d2,d3 [mm]      abs. accel a1,a2,a3 [m/s²]  F [N]")
     for case, p in res["cases"].items():

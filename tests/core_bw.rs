@@ -41,6 +41,31 @@ fn experiment_1_nrmse() {
     }
 }
 
+/// The dead zone (`excitation_min`, default 1: |ẋ| < 2e-5 m/s at û = 0) does not act on the
+/// laboratory experiments, whose strokes are centimetres: experiment 1 without it gives the same
+/// NRMSE to the digits docs/results.md prints, on both presets. (docs/building.md switches it off
+/// for model 3 in the building, where it does act: at the velocity reversals of sub-millimetre
+/// strokes.)
+#[test]
+fn the_dead_zone_does_not_act_on_experiment_1() {
+    for preset in [Preset::Alvarez2002, Preset::Spencer1997] {
+        let (with, _) = exp1(bw_config(preset));
+        let mut config = bw_config(preset);
+        assert_eq!(config.identifier.excitation_min, 1.0);
+        config.identifier.excitation_min = 0.0;
+        let (without, _) = exp1(config);
+        println!(
+            "{preset}: {:.4} % with the dead zone, {:.4} % without",
+            100.0 * with,
+            100.0 * without
+        );
+        assert!(
+            (with - without).abs() < 5e-6,
+            "{preset}: {with} vs {without}"
+        );
+    }
+}
+
 /// The broadband scenario (5-20 s): ≤ 1.0 % / ≤ 1.5 % (§8: 0.86 % / 1.35 %).
 #[test]
 fn broadband_nrmse() {

@@ -371,7 +371,7 @@ def test_semi_active_bw_controller_only_writes_F_desired_and_reads_v_inverse():
     kw = b.case_kwargs("semi-active-bw", frame)
     c = kw["controller"]
     assert type(c) is b.VInverseController and c.needs_F_measured
-    assert kw["fmu_start_values"] == {"identifier_model": 3, "v_max": b.V_MAX}
+    assert kw["fmu_start_values"] == {"identifier_model": 3, "excitation_min": 0.0, "v_max": b.V_MAX}
     assert np.array_equal(c.gain, b.lqr_gain(frame, **b.LQR["semi-active-bank"]))  # the bank case's weights
     u, v = np.array([1e-3, 2e-3, 3e-3]), np.array([0.01, -0.02, 0.03])
     for value in (1.234, 7.5, -0.5):
@@ -425,7 +425,7 @@ def test_semi_active_bw_identity_and_identifier(bw_run, fmu_path):
     assert np.max(np.abs(pred)) > 100.0
     np.testing.assert_allclose(r["F_hat"][k + 1], pred, rtol=0, atol=1e-9 * np.max(np.abs(pred)))
     alone = b.identify_damper(r["x"], r["xdot"], r["volts"], dt=DT, fmu=fmu_path,
-                              fmu_start_values={"identifier_model": 3, "v_max": b.V_MAX})
+                              fmu_start_values=b.identifier_start_values(3, {"v_max": b.V_MAX}))
     for name in ("F", "F_hat", "F_error", "u_hat", "bw_rho", *b.BW_THETA):
         assert alone[name].tobytes() == r[name].tobytes(), name
     # the selected model: its ρ is one of the bank's, and bw_selected at the end is its index
@@ -470,7 +470,8 @@ def test_semi_active_bw_equals_an_independent_bank_in_the_controller(bw_run, qua
         used_model = True
 
         def __init__(self):
-            self.bank, self.f_d, self.f_hat = bw_reference.BwBank(), float("nan"), []
+            settings = bw_reference.BwSettings(excitation_min=b.IDENTIFIER_SETTINGS[3]["excitation_min"])
+            self.bank, self.f_d, self.f_hat = bw_reference.BwBank(settings), float("nan"), []
 
         def __call__(self, k, t, u, v, damper, f_now):
             self.f_d = -float(gain @ np.concatenate([u, v]))
@@ -726,16 +727,81 @@ def test_committed_building_results_are_a_full_run():
 def test_committed_bw_replay_agrees_with_the_specification():
     """docs/building.json's open-loop replays of recorded runs through the Bouc-Wen bank (and the
     observer bank's NRMSE on the same runs) against what docs/model.md §8 reports for an
-    independent implementation of the same algorithm on the same runs: within 0.3 points (§8's
-    numbers carry one decimal) and 0.5 points for the observer bank's."""
+    independent implementation of the same algorithm on the same runs: the same number as §8
+    prints it (one decimal, in %), and within 0.5 points of its range for the observer bank."""
     res = json.loads((ROOT / "docs" / "building.json").read_text())
-    spec = {"semi-active-bank": (0.085, (0.27, 0.29)), "passive-off": (0.017, (0.149, 0.149)),
-            "passive-on": (0.022, (0.025, 0.025))}
+    spec = {"semi-active-bank": (8.5, (0.27, 0.29)), "passive-off": (1.7, (0.149, 0.149)),
+            "passive-on": (2.2, (0.025, 0.025))}
     rows = {r["case"]: r for r in res["bw_replay"]}
     assert set(rows) == set(spec)
     for case, (bw, (bank_lo, bank_hi)) in spec.items():
-        assert abs(rows[case]["bw_nrmse"] - bw) <= 0.003, (case, rows[case])
+        assert round(100 * rows[case]["bw_nrmse"], 1) == bw, (case, rows[case])
         assert bank_lo - 0.005 <= rows[case]["bank_nrmse"] <= bank_hi + 0.005, (case, rows[case])
+
+
+def test_committed_bw_closed_loop_agrees_with_the_specification():
+    """semi-active-bw in docs/building.json against docs/model.md §8's "Closed loop, measured" (an
+    independent implementation in this building), each as §8 prints it: online NRMSE 6.5 % (after
+    1 s 6.3 %), RMS(F − f_d) 76 N, a1 4.95 m/s², peak damper force 679 N; El Centro ×0.5, ×2 and
+    Loma Prieta 7.2 / 7.7 / 13.2 %. And the dead-zone study: with the FMU's default dead zone (which
+    the building switches off for model 3) none of those NRMSEs is §8's."""
+    res = json.loads((ROOT / "docs" / "building.json").read_text())
+    bw = res["cases"]["semi-active-bw"]
+    assert res["cases"]["semi-active-bw"]["identifier_model"] == 3
+    assert round(100 * bw["identifier_nrmse"], 1) == 6.5 and round(100 * bw["identifier_nrmse_after_1s"], 1) == 6.3
+    assert round(bw["rms_F_minus_F_desired_N"]) == 76 and round(bw["acceleration"][0], 2) == 4.95
+    assert round(bw["damper_force"]) == 679
+    rob = {r["variant"]: r for r in res["robustness"]["rows"] if r["case"] == "semi-active-bw"}
+    spec = {"El Centro ×0.5": 7.2, "El Centro ×2": 7.7, "Loma Prieta": 13.2}
+    for variant, nrmse in spec.items():
+        assert round(100 * rob[variant]["identifier_nrmse"], 1) == nrmse, (variant, rob[variant])
+    agreement = res["bw_spec_agreement"]
+    assert sum(a["agrees"] for a in agreement) >= 11 and len(agreement) == 12
+    dz = res["bw_dead_zone"]
+    assert dz["default_excitation_min"] > 0
+    default = {r["variant"]: r for r in dz["rows"] if r["excitation_min"] == dz["default_excitation_min"]}
+    own = {r["variant"]: r for r in dz["rows"] if r["excitation_min"] == 0}
+    assert set(default) == set(own) == {"El Centro (the cases above)", *spec}
+    for variant, nrmse in {"El Centro (the cases above)": 6.5, **spec}.items():
+        assert default[variant]["dead_zone_samples"] > 0
+        assert round(100 * default[variant]["identifier_nrmse"], 1) != nrmse, variant
+        assert own[variant]["identifier_nrmse"] == (rob[variant] if variant in rob else bw)["identifier_nrmse"]
+    assert round(100 * dz["replay"]["bw_nrmse"], 1) != 8.5 and dz["replay"]["dead_zone_samples"] > 0
+
+
+def test_building_runs_the_bouc_wen_bank_without_its_dead_zone():
+    """identifier_start_values: model 3 with excitation_min = 0 in every building run that selects
+    it (the case, and what the caller adds wins), models 1 and 2 at the FMU's defaults."""
+    frame = b.ShearFrame()
+    assert b.identifier_start_values(1) == {"identifier_model": 1}
+    assert b.identifier_start_values(2) == {"identifier_model": 2}
+    assert b.identifier_start_values(3) == {"identifier_model": 3, "excitation_min": 0.0}
+    assert b.identifier_start_values(3, {"excitation_min": 1.0})["excitation_min"] == 1.0
+    assert b.case_kwargs("semi-active-bank", frame)["fmu_start_values"] == {"identifier_model": 2}
+    assert b.case_kwargs("semi-active-bw", frame, fmu_start_values={"excitation_min": 2.0})["fmu_start_values"] == {
+        "identifier_model": 3, "excitation_min": 2.0, "v_max": b.V_MAX}
+
+
+def test_dead_zone_count_is_the_rule_of_the_specification(quake, fmu_path):
+    """examples/building.py's dead_zone_samples (the samples the default dead zone skips, counted from a
+    run's ẋ and û) against tests/bw_reference.py fed the same samples with the default dead zone: the
+    same count, on the first 2 s of the semi-active-bank run replayed through model 3."""
+    import bw_reference
+
+    mod = _load_building()
+    frame = b.ShearFrame()
+    run = b.run_building(quake, dt=2.5e-4, duration=2.0, frame=frame, fmu=fmu_path, progress=False,
+                         **b.case_kwargs("semi-active-bank", frame))
+    rep = b.identify_damper(run["x"], run["xdot"], run["volts"], dt=2.5e-4, fmu=fmu_path,
+                            fmu_start_values=b.identifier_start_values(3, {"excitation_min": 1.0}))
+    defaults = mr.default_start_values(fmu_path)
+    assert defaults["excitation_min"] == 1.0 and defaults["bw_P0"] == 100.0
+    counted = mod.dead_zone_samples(rep, defaults)
+    ci = np.nonzero(run["control_instant"])[0]
+    ci = ci[ci + 1 < len(run["time"])]
+    bank = bw_reference.BwBank()
+    dead = sum(bank.sample(run["x"][k], run["xdot"][k], run["volts"][k], run["F"][k]).dead_zone for k in ci)
+    assert counted == dead and counted > 10
 
 
 def test_bw_replay_of_a_constant_voltage_run_is_that_run(quake, fmu_path):
@@ -746,7 +812,7 @@ def test_bw_replay_of_a_constant_voltage_run_is_that_run(quake, fmu_path):
     mod = _load_building()
     frame = b.ShearFrame()
     kw = b.case_kwargs("passive-on", frame)
-    kw["fmu_start_values"] = {**kw.get("fmu_start_values", {}), "identifier_model": 3}
+    kw["fmu_start_values"] = b.identifier_start_values(3, kw.get("fmu_start_values"))
     run = b.run_building(quake, dt=2.5e-4, duration=1.0, frame=frame, fmu=fmu_path, progress=False, **kw)
     const = [{"case": "passive-on", "identifier_model": 3, "identifier_nrmse": b.identifier_nrmse(run)}]
     paper = b.run_building(quake, dt=2.5e-4, duration=1.0, frame=frame, fmu=fmu_path, progress=False,
@@ -836,3 +902,34 @@ def test_only_the_default_options_mean_docs():
         assert mod.output_dir(ap, ap.parse_args(args)) == ROOT / "target" / "building", args
     assert mod.output_dir(ap, ap.parse_args(["--duration", "1", "--out-dir", "/tmp/b"])) == Path("/tmp/b")
     assert mod.output_dir(ap, ap.parse_args(["--out-dir", str(ROOT / "docs")])) == ROOT / "docs"
+
+
+def test_readme_building_numbers_are_the_committed_ones():
+    """The README's building paragraph quotes docs/building.json: the identifiers' online NRMSEs, the
+    robustness range, the replays, the dead-zone comparison and semi-active-bw's peaks."""
+    text = " ".join((ROOT / "README.md").read_text().split())
+    res = json.loads((ROOT / "docs" / "building.json").read_text())
+    cases = res["cases"]
+    bw, bank = cases["semi-active-bw"], cases["semi-active-bank"]
+    pct = lambda x: f"{100 * x:.1f} %"  # noqa: E731
+    rob = [r["identifier_nrmse"] for r in res["robustness"]["rows"] if r["case"] == "semi-active-bw" and not r["reference"]]
+    replay = {r["case"]: r["bw_nrmse"] for r in res["bw_replay"]}
+    default = {r["variant"]: r["identifier_nrmse"] for r in res["bw_dead_zone"]["rows"] if r["excitation_min"] > 0}
+    expected = [
+        f"the paper's identifier is {100 * cases['semi-active']['identifier_nrmse']:.0f} % off and the §7 bank "
+        f"{pct(bank['identifier_nrmse'])}; the Bouc-Wen bank is {pct(bw['identifier_nrmse'])} off "
+        f"({pct(bw['identifier_nrmse_after_1s'])} after the first second), and "
+        f"{100 * min(rob):.1f}-{pct(max(rob))} on El Centro",
+        f"it is {pct(replay['semi-active-bank'])} (semi-active-bank), {pct(replay['passive-off'])} (passive-off) and "
+        f"{pct(replay['passive-on'])} (passive-on)",
+        f"With the FMU's default (1) the El Centro NRMSE is {pct(default['El Centro (the cases above)'])} and the "
+        f"×0.5 run's {pct(default['El Centro ×0.5'])} (Loma Prieta the other way: {pct(default['Loma Prieta'])} "
+        f"against {pct(next(r['identifier_nrmse'] for r in res['robustness']['rows'] if r['variant'] == 'Loma Prieta' and r['case'] == 'semi-active-bw'))})",
+        f"({bw['acceleration'][0]:.2f} against {bank['acceleration'][0]:.2f} m/s² for `semi-active-bank`) and the "
+        f"peak damper force ({bw['damper_force']:.0f} against {bank['damper_force']:.0f} N)",
+        f"the second-floor acceleration, {bw['acceleration'][1]:.2f} against {bank['acceleration'][1]:.2f} m/s², "
+        f"{100 * (bw['acceleration'][1] / bank['acceleration'][1] - 1):+.1f} %)",
+    ]
+    for phrase in expected:
+        assert phrase in text, phrase
+    assert res["bw_requirements"]["bw_peaks_vs_bank"]["met"]  # "no peak is more than 3 % above"

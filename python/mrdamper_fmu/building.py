@@ -463,6 +463,24 @@ INVERSE_CASES = {"semi-active": 1, "semi-active-bank": 2}
 # The cases whose voltage is the FMU's own inverse, the output v_inverse (VInverseController), and
 # their identifier model: the Bouc-Wen bank of docs/model.md §8.
 V_INVERSE_CASES = {"semi-active-bw": 3}
+# FMU settings of every identifier model in this building (``identifier_start_values``): the Bouc-Wen
+# bank runs without its dead zone (excitation_min = 0; the FMU's default is 1). §8's dead zone skips
+# every model's update while its three ẋ·Q terms are small, whatever the observer terms carry; here
+# the damper never rests, and the samples it skips are velocity reversals, where the hysteretic force
+# turns (111 of the 10 743 of semi-active-bw's El Centro run). Without it this building gives what
+# docs/model.md §8 measured for its independent implementation here, number for number (closed loop,
+# robustness runs, open-loop replays: examples/building.py's bw_spec_agreement), and it fits three of
+# the four records better (El Centro 6.5 % instead of 8.0 %, ×0.5 7.2 % instead of 14.0 %; Loma
+# Prieta 13.2 % instead of 9.5 %: docs/building.md). The observer bank keeps the default: its §7
+# numbers here are the dead zone's (without it 28.9 % instead of 28.7 %).
+IDENTIFIER_SETTINGS = {1: {}, 2: {}, 3: {"excitation_min": 0.0}}
+
+
+def identifier_start_values(identifier_model: int, extra: Mapping | None = None) -> dict:
+    """The FMU start values that select ``identifier_model`` in this building: the model and its
+    ``IDENTIFIER_SETTINGS``; ``extra`` is added and wins."""
+    return {"identifier_model": identifier_model, **IDENTIFIER_SETTINGS[identifier_model], **(extra or {})}
+
 # LQR weights, J = ∫ (q_drift·Σ drift² + q_vel·Σ u̇² + r·f²) dt in SI, tuned per controller (a scan of
 # r over 1e-9..1e-14): the model-based semi-active controller tracks f_d continuously, Dyke's
 # bang-bang rule only switches, so each has its own best r. The three model-inverse cases use the same
@@ -492,12 +510,12 @@ def case_kwargs(case: str, frame: ShearFrame, v_max: float = V_MAX, smoothing: f
     if case in INVERSE_CASES:
         return {"controller": ModelInverseController(lqr_gain(frame, **LQR[case]), v_max, smoothing=smoothing,
                                                      name=case),
-                "fmu_start_values": {"identifier_model": INVERSE_CASES[case], **(fmu_start_values or {})}}
+                "fmu_start_values": identifier_start_values(INVERSE_CASES[case], fmu_start_values)}
     if case in V_INVERSE_CASES:
         # the FMU's v_inverse ranges over [0, v_max] of its own parameter v_max: set to the case's
         return {"controller": VInverseController(lqr_gain(frame, **LQR[case]), v_max, name=case),
-                "fmu_start_values": {"identifier_model": V_INVERSE_CASES[case], "v_max": v_max,
-                                     **(fmu_start_values or {})}}
+                "fmu_start_values": identifier_start_values(V_INVERSE_CASES[case],
+                                                            {"v_max": v_max, **(fmu_start_values or {})})}
     if case == "clipped-optimal":
         return {"controller": ClippedOptimalController(lqr_gain(frame, **LQR[case]), v_max)}
     raise ValueError(f"unknown case {case!r}: one of {', '.join(CASES)}")
@@ -691,11 +709,12 @@ def identifier_nrmse(run: Mapping, t_from: float = 0.0) -> float:
     """The identifier's online NRMSE: RMS(F_error)/RMS(F_hat + F_error) over the communication
     points after t = ``t_from`` (default 0: the whole run; each sample's a-priori error, held until
     the next sample; F_hat + F_error is the force the identifier fitted, here the load cell's
-    F − F_rest)."""
+    F − F_rest). NaN when no point lies after ``t_from`` or the fitted force is zero there."""
     m = np.asarray(run["time"]) > t_from
     e = np.asarray(run["F_error"])[m]
     tgt = (np.asarray(run["F_hat"]) + np.asarray(run["F_error"]))[m]
-    return float(np.sqrt(np.sum(e * e) / np.sum(tgt * tgt)))
+    norm = np.sum(tgt * tgt)
+    return float(np.sqrt(np.sum(e * e) / norm)) if norm > 0 else math.nan
 
 
 def warm_start_values(run: Mapping) -> dict:
