@@ -295,7 +295,7 @@ def test_case_kwargs():
     c = kw["controller"]
     assert type(c) is b.VInverseController and c.name == "semi-active-bw" and c.v_max == 2.0
     assert np.array_equal(c.gain, b.lqr_gain(frame, **b.LQR["semi-active-bank"]))  # the bank case's weights
-    assert kw["fmu_start_values"] == {"identifier_model": 3, "v_max": 2.0, "lambda": 0.99}
+    assert kw["fmu_start_values"] == {"identifier_model": 3, "excitation_min": 0.0, "v_max": 2.0, "lambda": 0.99}
     assert b.case_kwargs("semi-active-bw", frame)["controller"] is not c
     c = b.case_kwargs("clipped-optimal", frame, 2.0)["controller"]
     assert type(c) is b.ClippedOptimalController and c.v_max == 2.0
