@@ -1,13 +1,14 @@
 """Python-side cost of the FMU: fmpy's low-level FMU2Slave loop, one step = setReal(x, xdot, v)
 + doStep + getReal(F and four estimates), experiment 1 with the spencer1997 preset at 1 ms, for
-both identifier models (setInteger of identifier_model before initialisation): the paper's
-identifier reads theta1..4, the observer bank its recovered yield_force, post_yield_damping,
-stiffness_hat and force_offset (as benches/common/mod.rs and benches/harness.c).
+the three identifier models (setInteger of identifier_model before initialisation): the paper's
+identifier reads theta1..4, the observer bank and the Bouc-Wen bank their recovered yield_force,
+post_yield_damping, stiffness_hat and force_offset (as benches/common/mod.rs and benches/harness.c).
 
     .venv/bin/python benches/fmpy_loop.py target/fmu/MRDamper.fmu [seconds]
 
 Prints, per model, µs per step for the FMU, and for a loop with doStep skipped (fmpy's own call
-overhead).
+overhead); their difference is the FMU's share, which a short run (the smoke test's 0.05 s) cannot
+resolve from the timing noise: a difference below zero is printed as that.
 """
 
 import math
@@ -20,7 +21,8 @@ from fmpy.fmi2 import FMU2Slave
 
 # identifier_model: (name, the outputs read after F)
 MODELS = {1: ("paper", ("theta1", "theta2", "theta3", "theta4")),
-          2: ("bank", ("yield_force", "post_yield_damping", "stiffness_hat", "force_offset"))}
+          2: ("bank", ("yield_force", "post_yield_damping", "stiffness_hat", "force_offset")),
+          3: ("bw", ("yield_force", "post_yield_damping", "stiffness_hat", "force_offset"))}
 
 SPENCER1997 = dict(c0a=2100, c0b=350, k0=4690, c1a=28300, c1b=295, k1=500, x0=0.143,
                    alpha_a=14000, alpha_b=69500, gamma=3.63e6, beta=3.63e6, A=301, n=2, eta=190)
@@ -63,6 +65,7 @@ if __name__ == "__main__":
     for model, (name, _) in MODELS.items():
         with_step = min(run(path, seconds, 1e-3, model) for _ in range(3))
         without = min(run(path, seconds, 1e-3, model, do_steps=False) for _ in range(3))
+        share = with_step - without
         print(f"fmpy loop, {name} (identifier_model {model}): {with_step:.2f} us/step with doStep, "
               f"{without:.2f} us/step setReal+getReal only (fmpy's own overhead), "
-              f"FMU share {with_step - without:.2f} us")
+              + (f"FMU share {share:.2f} us" if share >= 0 else "FMU share below this run's timing noise"))
