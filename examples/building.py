@@ -863,7 +863,8 @@ def markdown(res: dict) -> str:
               "the identified force by less than 0.1 % of |f_d| + |F_hat_v0| + 1 N (θ̂ = 0 at the start) the controller "
               "falls back on Dyke's rule with the measured force.", "",
               "semi-active-bw: the same LQR desired force, with the Bouc-Wen bank of docs/model.md §8 "
-              "(identifier_model = 3) and the FMU's own inverse: at each control instant, after x, xdot and the "
+              "(identifier_model = 3, without its dead zone: excitation_min = 0, below) and the FMU's own inverse: "
+              "at each control instant, after x, xdot and the "
               "identifier's F_measured of this communication point are set, the controller writes f_d into the input "
               "F_desired, reads the output v_inverse and sets it as v; nothing else (no inverse, clipping or fallback "
               "in the controller). v_inverse is the voltage in [0, v_max] whose steady-voltage map F̂_ss(v) = F_hat_v0 + "

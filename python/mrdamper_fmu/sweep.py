@@ -17,10 +17,10 @@ and ``--synthetic N`` Clough-Penzien records (``mrdamper_fmu.synthetic``). Each 
 truncated to its first ``--duration`` seconds (after time scaling), then scaled so that its peak
 ground acceleration (of the part simulated) is the requested PGA.
 
-Cases: ``mrdamper_fmu.building.CASES`` (the controllers, LQR weights and identifier models of
-``building.case_kwargs``: uncontrolled, passive-off, passive-on, semi-active, semi-active-bank,
-semi-active-bw (the Bouc-Wen bank, identifier_model = 3, with the FMU's v_inverse), clipped-optimal),
-the one definition that examples/building.py also uses.
+Cases: ``mrdamper_fmu.building.CASES`` (the controllers, LQR weights, identifier models and their
+settings of ``building.case_kwargs``: uncontrolled, passive-off, passive-on, semi-active,
+semi-active-bank, semi-active-bw (the Bouc-Wen bank, identifier_model = 3 without its dead zone,
+with the FMU's v_inverse), clipped-optimal), the one definition that examples/building.py also uses.
 
 Execution: ``--scheduler local`` (default) starts a ``dask.distributed.LocalCluster`` of
 ``--workers`` processes with one thread each; ``none`` runs serially in this process; any other
