@@ -289,15 +289,22 @@ def _all_finite(r) -> bool:
     return bool(all(np.all(np.isfinite(np.asarray(r[k]))) for k in keys if k in r))
 
 
+ROBUSTNESS_REFERENCE = "El Centro (the cases above)"
+
+
+def robustness_records(gm) -> list:
+    """(variant, ground motion) of the robustness study: ROBUSTNESS_REFERENCE (``gm``, the record
+    of the cases above), El Centro at ROBUSTNESS_AMPLITUDES, and WARM_PRIOR_RECORD (Loma Prieta,
+    time-scaled as El Centro and scaled to its PGA)."""
+    return ([(ROBUSTNESS_REFERENCE, gm)] + [(f"El Centro ×{a:g}", gm.amplitude_scaled(a)) for a in ROBUSTNESS_AMPLITUDES]
+            + [("Loma Prieta", prior_quake(gm))])
+
+
 def robustness_study(gm, frame, dt, duration, fmu, v_max, progress, runs) -> dict:
-    """semi-active-bank and semi-active-bw (ROBUSTNESS_CASES, θ̂(0) = 0) on El Centro at the
-    amplitudes ROBUSTNESS_AMPLITUDES (relative to the record of the cases above) and on
-    WARM_PRIOR_RECORD (Loma Prieta, time-scaled as El Centro and scaled to its PGA); the cases'
-    own El Centro runs (reused from ``runs``) as the reference rows."""
-    records = [("El Centro (the cases above)", gm, True)]
-    records += [(f"El Centro ×{a:g}", gm.amplitude_scaled(a), False) for a in ROBUSTNESS_AMPLITUDES]
-    prior = prior_quake(gm)
-    records.append(("Loma Prieta", prior, False))
+    """semi-active-bank and semi-active-bw (ROBUSTNESS_CASES, θ̂(0) = 0) on ``robustness_records``;
+    the cases' own El Centro runs (reused from ``runs``) as the reference rows."""
+    records = [(variant, g, variant == ROBUSTNESS_REFERENCE) for variant, g in robustness_records(gm)]
+    prior = records[-1][1]
     rows = []
     for variant, g, ref in records:
         for case in ROBUSTNESS_CASES:
@@ -403,12 +410,11 @@ def dead_zone_study(gm, frame, dt, duration, fmu, v_max, progress, runs, robustn
     comparison rows. Each row counts the control samples the default dead zone skips."""
     defaults = mr.default_start_values(fmu)
     default = {"excitation_min": defaults["excitation_min"]}
-    records = [("El Centro (the cases above)", gm)]
-    records += [(f"El Centro ×{a:g}", gm.amplitude_scaled(a)) for a in ROBUSTNESS_AMPLITUDES]
-    records.append(("Loma Prieta", prior_quake(gm)))
     own = {row["variant"]: row for row in (robustness or {}).get("rows", []) if row["case"] == "semi-active-bw"}
+    if ROBUSTNESS_REFERENCE not in own and "semi-active-bw" in runs:
+        own[ROBUSTNESS_REFERENCE] = _study_row(ROBUSTNESS_REFERENCE, "semi-active-bw", runs["semi-active-bw"])
     rows = []
-    for variant, g in records:
+    for variant, g in robustness_records(gm):
         r = b.run_building(g, dt=dt, duration=duration, frame=frame, fmu=fmu, progress=progress,
                            label=f"semi-active-bw {variant}, default dead zone",
                            **case_kwargs("semi-active-bw", frame, v_max, fmu_start_values=default))
@@ -416,9 +422,8 @@ def dead_zone_study(gm, frame, dt, duration, fmu, v_max, progress, runs, robustn
         row.update(excitation_min=default["excitation_min"], dead_zone_samples=dead_zone_samples(r, defaults),
                    control_samples=int(np.sum(r["control_instant"])))
         rows.append(row)
-        if variant in own or (variant.startswith("El Centro (") and "semi-active-bw" in runs):
-            ref = own.get(variant) or _study_row(variant, "semi-active-bw", runs["semi-active-bw"])
-            rows.append({**ref, "excitation_min": b.IDENTIFIER_SETTINGS[3]["excitation_min"]})
+        if variant in own:
+            rows.append({**own[variant], "excitation_min": b.IDENTIFIER_SETTINGS[3]["excitation_min"]})
     replay = None
     if "semi-active-bank" in runs:
         r = runs["semi-active-bank"]
@@ -653,7 +658,7 @@ def dead_zone_markdown(res: dict, pct) -> list:
     setting = b.IDENTIFIER_SETTINGS[3]["excitation_min"]
     sm = BW_SPEC_MEASURED
     bank = res["cases"].get("semi-active-bank", {})
-    spec = {"El Centro (the cases above)": sm["identifier_nrmse"], **sm["robustness_nrmse"]}
+    spec = {ROBUSTNESS_REFERENCE: sm["identifier_nrmse"], **sm["robustness_nrmse"]}
     L = [f"Why the Bouc-Wen bank runs here without its dead zone (excitation_min = {setting:g}; the FMU's default "
          f"is {dz['default_excitation_min']:g}). docs/model.md §8's dead zone skips every model's update while "
          "its three ẋ·Q terms are small (at the default, |ẋ| < 2e-5 m/s at û = 0), whatever the observer terms carry. "
@@ -664,7 +669,7 @@ def dead_zone_markdown(res: dict, pct) -> list:
          "|---|---|---|---|---|---|---|---|---|---|"]
     for row in dz["rows"]:
         a2 = (f"{100 * (row['acceleration'][1] / bank['acceleration'][1] - 1):+.1f} %"
-              if row["variant"].startswith("El Centro (") and bank else "–")
+              if row["variant"] == ROBUSTNESS_REFERENCE and bank else "–")
         count = (f"{row['dead_zone_samples']} of {row['control_samples']}" if "dead_zone_samples" in row else "–")
         L.append(f"| {row['variant']} | {row['excitation_min']:g} | {count} | {pct(row['identifier_nrmse'])} | "
                  + (pct(row["identifier_nrmse_after_1s"]) if "identifier_nrmse_after_1s" in row else "–")
