@@ -45,8 +45,8 @@ path of this machine (--remap-path-prefix, no debug info), and each binary is ch
 packaged: exactly the FMI functions of src/fmi/names.rs exported, only system libraries loaded,
 the expected machine, none of the C library's platform-dependent math functions imported (the
 model's come from src/model/math.rs: the same bits on every platform), no build path in it, on
-macOS the install name; a failed check fails the build. The documentation's platform list then says for each binary what it needs and how far it
-is tested. Without --platforms nothing of this runs: the default build is the host's, as above.
+macOS the install name; a failed check fails the build. The documentation's platform list then
+says for each binary what it needs and how far it is tested. Without --platforms nothing of this runs: the default build is the host's, as above.
 
 The documentation template holds both versions' text: ``<!--fmi2-->...<!--/fmi2-->`` and
 ``<!--fmi3-->...<!--/fmi3-->`` are kept for their version only (the markers removed), and
